@@ -1,0 +1,34 @@
+# katana_sm: every target builds or refreshes its own virtual environment in .venv,
+# so a fresh machine with only Python needs nothing else.
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+OUT ?= results
+SEED ?= 0
+
+.PHONY: demo test bench lint clean venv
+
+venv: $(STAMP)
+
+$(STAMP): setup.py setup.cfg package.xml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test,dds,sim]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(PY) -m katana_sm.cli demo --out $(OUT) --seed $(SEED)
+
+test: $(STAMP)
+	$(PY) -m pytest -q test
+
+bench: $(STAMP)
+	$(PY) -m benchmarks.run
+
+lint: $(STAMP)
+	$(PY) -m pytest -q test/test_flake8.py test/test_pep257.py test/test_copyright.py
+
+clean:
+	rm -rf $(VENV) build install log *.egg-info $(OUT)

@@ -1,0 +1,64 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Bodies: what a command does to the joints and where the hand ends up.
+
+A body has a :class:`~katana_sm.core.space.SensorimotorSpace` (joint limits,
+sensor box, step size), a forward model ``forward(theta) -> x`` (world units,
+vectorised over leading axes) and ``step(theta, command)``, which applies a
+command of joint steps in [-1, 1] and clamps to the joint limits, whatever it
+is sent.
+"""
+
+import numpy as np
+
+
+class Body:
+    """
+    Base class of the bodies.
+
+    :param space: the body's sensorimotor space.
+    """
+
+    def __init__(self, space):
+        self.space = space
+
+    @property
+    def n_joints(self):
+        return self.space.n_joints
+
+    def forward(self, theta):
+        """Return the hand position for joint positions ``theta`` (``(..., n)`` -> ``(..., m)``)."""
+        raise NotImplementedError
+
+    def clamp(self, theta):
+        """Clamp joint positions to the joint limits."""
+        return np.clip(theta, self.space.joint_low, self.space.joint_high)
+
+    def step(self, theta, command):
+        """
+        Apply one command and return the new joint positions.
+
+        Each joint moves by ``clip(command_i, -1, 1) * step``; non-finite entries
+        count as 0 and the result is clamped to the joint limits.
+        """
+        command = np.nan_to_num(np.asarray(command, dtype=float), nan=0.0, posinf=0.0,
+                                neginf=0.0)
+        command = np.clip(command, -1.0, 1.0)
+        return self.clamp(np.asarray(theta, dtype=float) + command * self.space.step)
+
+    def mid_posture(self):
+        """Return the mid-range posture, shape ``(n,)``."""
+        return 0.5 * (np.asarray(self.space.joint_low) + np.asarray(self.space.joint_high))

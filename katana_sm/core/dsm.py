@@ -1,0 +1,285 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+DSM, the dynamic sensory-motor model: the paper's relative strategy.
+
+Two parts that never mix:
+
+- the sensorimotor law encoder (SLE) learns a forward model of sensor
+  *variations*: one SAW layer over the posture ``theta`` per joint ``i``, whose
+  neurons hold laws ``W_ik`` (how ``X_H`` moves when joint ``i`` moves one step
+  there); the prediction ``x_dot = sum_i W_i,k*_i(theta) theta_dot_i`` (eq. 16)
+  is a piecewise-constant Jacobian. Recruitment is triggered by the prediction
+  error only (eq. 20), never by the input's novelty.
+- action selection simulates each candidate command through the SLE and picks
+  the one with the best predicted reward (eq. 22-28); it learns nothing, so a
+  new reward function is a new task with no new learning.
+"""
+
+import dataclasses
+import itertools
+
+import numpy as np
+
+from katana_sm.core.config import check_choice, check_range
+from katana_sm.core.model import Model
+from katana_sm.core.saw import Rows, SAW
+
+
+def negative_distance(x_pred, x_target):
+    """
+    Return the default reward, minus the euclidean hand-target distance.
+
+    :param x_pred: predicted hand positions, world units, shape ``(..., m)``.
+    :param x_target: target position, shape ``(m,)``.
+    :return: shape ``(...)``.
+    """
+    return -np.linalg.norm(np.asarray(x_pred) - np.asarray(x_target), axis=-1)
+
+
+@dataclasses.dataclass(frozen=True)
+class DSMConfig:
+    """
+    Parameters of the DSM model.
+
+    :param vigilance: recruit when the prediction error exceeds this in any sensor
+        dimension, in normalised sensor units (0.1 in the paper's 1-DOF example).
+    :param lms_rate: LMS rate of the winners' laws between recruitments.
+    :param prediction: ``open_loop`` integrates the SLE's own predictions until they
+        fail (default); ``one_step`` predicts from the last observed position (eq. 18
+        read literally).
+    :param select: ``jointwise`` is the paper's per-joint argmax with the other joints
+        held (default); ``exhaustive`` scores all 3^n commands.
+    :param respect_limits: an extension: never command a joint that sits at a limit
+        further into it (the paper's model does not know its limits).
+    :param magnitude: ``fixed`` commands of +-1; ``adaptive`` scales the chosen
+        command so the predicted hand lands nearest the target (an extension).
+    """
+
+    vigilance: float = 0.1
+    lms_rate: float = 0.1
+    prediction: str = 'open_loop'
+    select: str = 'jointwise'
+    respect_limits: bool = False
+    magnitude: str = 'fixed'
+
+    def __post_init__(self):
+        check_range('vigilance', self.vigilance, 0.0, 1.0, low_open=True)
+        check_range('lms_rate', self.lms_rate, 0.0, 1.0)
+        check_choice('prediction', self.prediction, ('open_loop', 'one_step'))
+        check_choice('select', self.select, ('jointwise', 'exhaustive'))
+        check_choice('magnitude', self.magnitude, ('fixed', 'adaptive'))
+
+
+class DynamicSensoryMotor(Model):
+    """
+    The DSM model (SLE + action selection by simulation).
+
+    :param space: the sensorimotor space.
+    :param config: a :class:`DSMConfig`.
+    :param reward: reward of a predicted hand position, ``reward(x_pred, x_target)``
+        in world units, vectorised over leading axes; the default is minus the
+        euclidean distance. Changing it changes the task without new learning.
+    """
+
+    name = 'DSM'
+    config_class = DSMConfig
+
+    def __init__(self, space, config=None, reward=None):
+        super().__init__(space, config)
+        n, m = space.n_joints, space.n_sensors
+        self.layers = [SAW(n) for _ in range(n)]
+        self._laws = [Rows(m) for _ in range(n)]
+        self.reward = reward if reward is not None else negative_distance
+        # All 3^n commands, those moving fewer joints first so ties keep still.
+        combos = np.array(list(itertools.product((0.0, -1.0, 1.0), repeat=n)))
+        self._combos = combos[np.argsort(np.count_nonzero(combos, axis=1), kind='stable')]
+        self.reset()
+
+    # -- introspection -------------------------------------------------------------
+
+    @property
+    def n_neurons(self):
+        return sum(len(layer) for layer in self.layers)
+
+    @property
+    def neurons_per_layer(self):
+        return [len(layer) for layer in self.layers]
+
+    @property
+    def predicted_position(self):
+        """The SLE's integrated prediction of the hand (world units), or None."""
+        if self._x_pred is None:
+            return None
+        return self.space.denormalise_sensors(self._x_pred)
+
+    def laws(self, joint):
+        """Laws of layer ``joint`` (normalised units per unit command), ``(k, m)``."""
+        return self._laws[joint].array
+
+    def _winner_laws(self, theta_n):
+        """Return the winners' laws at ``theta_n`` (zeros for empty layers), ``(n, m)``."""
+        out = np.zeros((self.space.n_joints, self.space.n_sensors))
+        ks = np.full(self.space.n_joints, -1)
+        for i, layer in enumerate(self.layers):
+            k, _ = layer.winner(theta_n)
+            if k >= 0:
+                out[i] = self._laws[i].array[k]
+                ks[i] = k
+        return out, ks
+
+    def law_at(self, thetas, joint):
+        """
+        Return the learned law of ``joint`` at many postures (paper fig. 5).
+
+        :param thetas: postures, world units, shape ``(s, n)``.
+        :return: predicted sensor variation for a command of +1 on ``joint``, world
+            units per step, shape ``(s, m)``; zeros where the layer is empty.
+        """
+        thetas_n = self.space.normalise_joints(np.atleast_2d(thetas))
+        ks, _ = self.layers[joint].winners(thetas_n)
+        out = np.zeros((len(thetas_n), self.space.n_sensors))
+        if len(self._laws[joint]):
+            out[ks >= 0] = self._laws[joint].array[ks[ks >= 0]]
+        return out * self.space.sensor_scale
+
+    def jacobian(self, theta):
+        """Return the learned Jacobian at ``theta``, world units (m per rad), ``(m, n)``."""
+        laws, _ = self._winner_laws(self.space.normalise_joints(theta))
+        return (laws * self.space.sensor_scale).T / self.space.step
+
+    def predict(self, theta, theta_dot):
+        """Return the predicted sensor variation (world units) for one command (eq. 16)."""
+        laws, _ = self._winner_laws(self.space.normalise_joints(theta))
+        return (laws.T @ np.asarray(theta_dot, dtype=float)) * self.space.sensor_scale
+
+    # -- learning (the SLE) -----------------------------------------------------------
+
+    def reset(self):
+        self._prev = None
+        self._x_pred = None
+        #: Joints whose layer recruited during the last call to :meth:`learn`.
+        self.last_recruited = ()
+
+    def learn(self, theta, theta_dot, x_hand):
+        theta_n = self.space.normalise_joints(theta)
+        x_n = self.space.normalise_sensors(x_hand)
+        command = np.asarray(theta_dot, dtype=float).reshape(self.space.n_joints)
+        self.last_recruited = ()
+        if self._prev is None:
+            self._prev = (theta_n, command.copy(), x_n)
+            self._x_pred = x_n.copy()
+            return
+        p_theta, p_command, p_x = self._prev
+        self._prev = (theta_n, command.copy(), x_n)
+        moved = np.flatnonzero(p_command)
+        laws, ks = self._winner_laws(p_theta)
+        x_dot_pred = laws.T @ p_command  # eq. 16
+        x_dot = x_n - p_x
+        start = self._x_pred if self.config.prediction == 'open_loop' else p_x
+        self._x_pred = start + x_dot_pred  # eq. 18 (integrated in open loop)
+        if np.max(np.abs(self._x_pred - x_n)) > self.config.vigilance:  # eq. 20
+            if moved.size:
+                self._recruit(p_theta, p_command, moved, laws, x_dot)
+            self._x_pred = x_n.copy()
+        elif moved.size and self.config.lms_rate > 0.0:
+            error = x_dot - x_dot_pred
+            for i in moved:
+                if ks[i] >= 0:
+                    self._laws[i].array[ks[i]] += self.config.lms_rate * error * p_command[i]
+
+    def _recruit(self, theta_n, command, moved, laws, x_dot):
+        # The new neurons start from the previous winners' laws, then one normalised
+        # LMS step with rate 1 makes their summed prediction equal the observed x_dot.
+        new = laws[moved].copy()
+        gains = command[moved]
+        residual = x_dot - new.T @ gains
+        new += np.outer(gains, residual) / np.dot(gains, gains)
+        for i, law in zip(moved, new):
+            self.layers[i].recruit(theta_n)
+            self._laws[i].append(law)
+        self.last_recruited = tuple(int(i) for i in moved)
+
+    # -- action selection by simulation ---------------------------------------------
+
+    def _allowed(self, theta_n, candidates):
+        """Mask of candidate commands that do not push a joint sitting at a limit."""
+        tol = 0.5 * self.space.step_normalised
+        at_high = theta_n >= 1.0 - tol
+        at_low = theta_n <= tol
+        bad = ((candidates > 0) & at_high) | ((candidates < 0) & at_low)
+        return ~bad
+
+    def act(self, theta, x_hand, x_target):
+        theta_n = self.space.normalise_joints(theta)
+        x_n = self.space.normalise_sensors(x_hand)
+        laws, _ = self._winner_laws(theta_n)
+        scale = self.space.sensor_scale
+        x_world = x_n * scale + self.space.sensor_low
+        x_target = np.asarray(x_target, dtype=float)
+        now = self.reward(x_world, x_target)
+        if self.config.select == 'jointwise':
+            candidates = np.array([0.0, -1.0, 1.0])
+            # eq. 21 for each joint alone: (n, 3, m) predicted positions
+            x_pred = x_world + candidates[None, :, None] * (laws * scale)[:, None, :]
+            gain = self.reward(x_pred, x_target) - now  # eq. 24-28
+            if self.config.respect_limits:
+                allowed = self._allowed(theta_n[:, None], candidates[None, :])
+                gain = np.where(allowed, gain, -np.inf)
+            command = candidates[np.argmax(gain, axis=1)]
+        else:
+            combos = self._combos
+            x_pred = x_world + combos @ (laws * scale)
+            gain = self.reward(x_pred, x_target) - now
+            if self.config.respect_limits:
+                gain = np.where(self._allowed(theta_n, combos).all(axis=1), gain, -np.inf)
+            command = combos[int(np.argmax(gain))].copy()
+        if self.config.magnitude == 'adaptive' and np.any(command):
+            displacement = (laws * scale).T @ command
+            norm2 = float(displacement @ displacement)
+            if norm2 > 0.0:
+                alpha = float(np.clip(displacement @ (x_target - x_world) / norm2, 0.0, 1.0))
+                command = command * alpha
+        return command
+
+    # -- checkpoints ----------------------------------------------------------------
+
+    def _state(self):
+        state = {}
+        for i, layer in enumerate(self.layers):
+            state[f'layer{i}/prototypes'] = layer.prototypes.copy()
+            state[f'layer{i}/laws'] = self._laws[i].array.copy()
+        if self._prev is not None:
+            state['stream/theta'], state['stream/command'], state['stream/x'] = self._prev
+            state['stream/x_pred'] = self._x_pred
+        return state
+
+    def _load_state(self, state):
+        n, m = self.space.n_joints, self.space.n_sensors
+        for i, layer in enumerate(self.layers):
+            protos = np.asarray(state[f'layer{i}/prototypes'], dtype=float)
+            laws = np.asarray(state[f'layer{i}/laws'], dtype=float)
+            if protos.ndim != 2 or protos.shape[1] != n:
+                raise ValueError(f'layer{i}/prototypes has shape {protos.shape}, '
+                                 f'expected (k, {n})')
+            if laws.shape != (len(protos), m):
+                raise ValueError(f'layer{i}/laws has shape {laws.shape}, '
+                                 f'expected ({len(protos)}, {m})')
+            layer.load(protos)
+            self._laws[i].load(laws)
+        if 'stream/theta' in state:
+            self._prev = tuple(np.array(state[f'stream/{k}'], dtype=float)
+                               for k in ('theta', 'command', 'x'))
+            self._x_pred = np.array(state['stream/x_pred'], dtype=float)

@@ -1,0 +1,59 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'katana_sm'
+
+# Console scripts: `ros2 run katana_sm <name>` finds them under lib/katana_sm.
+# Only executables that exist are listed here; a test checks each one imports.
+console_scripts = [
+    'katana-sm = katana_sm.cli:main',
+]
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*', 'benchmarks']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+    ],
+    install_requires=[
+        'setuptools',
+        'numpy>=1.24',
+        'scipy>=1.10',
+        'matplotlib>=3.6',
+        'pyyaml>=6',
+        'tqdm>=4.60',
+    ],
+    extras_require={
+        'test': ['pytest>=7', 'flake8>=6', 'pydocstyle>=6'],
+        'dds': ['cyclonedds>=0.10.5', 'rosbags>=0.10'],
+        'sim': ['pybullet>=3.2.5', 'opencv-python-headless>=4.8'],
+    },
+    zip_safe=True,
+    maintainer='katana_sm developers',
+    maintainer_email='katana-sm@example.org',
+    description='Sensorimotor strategies for reaching and tool use on a Katana arm.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': console_scripts,
+    },
+)
