@@ -43,7 +43,9 @@ setup(
         'tqdm>=4.60',
     ],
     extras_require={
-        'test': ['pytest>=7', 'flake8>=6', 'pydocstyle>=6'],
+        'test': ['pytest>=7', 'pytest-timeout>=2', 'flake8>=6', 'flake8-quotes>=3',
+                 'flake8-import-order>=0.18', 'flake8-builtins>=2',
+                 'flake8-comprehensions>=3', 'pydocstyle>=6'],
         'dds': ['cyclonedds>=0.10.5', 'rosbags>=0.10'],
         'sim': ['pybullet>=3.2.5', 'opencv-python-headless>=4.8'],
     },

@@ -23,11 +23,10 @@ steps toward it.
 
 import dataclasses
 
-import numpy as np
-
 from katana_sm.core.config import check_choice, check_range
 from katana_sm.core.model import Model
 from katana_sm.core.saw import Rows, SAW
+import numpy as np
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,7 +98,7 @@ class AbsoluteStrategy(Model):
             w[k] += self.config.lms_rate * (theta_n - w[k])  # eq. 14
 
     def goal(self, x_target):
-        """Return the joint goal (world units) for a target, or None if nothing is learned."""
+        """Return the joint configuration (world units) AS aims at for a target, or None."""
         k, _ = self.saw.winner(self.space.normalise_sensors(x_target))
         if k < 0:
             return None

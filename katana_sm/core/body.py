@@ -40,7 +40,7 @@ class Body:
         return self.space.n_joints
 
     def forward(self, theta):
-        """Return the hand position for joint positions ``theta`` (``(..., n)`` -> ``(..., m)``)."""
+        """Return the hand position for joints ``theta`` (``(..., n)`` -> ``(..., m)``)."""
         raise NotImplementedError
 
     def clamp(self, theta):

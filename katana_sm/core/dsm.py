@@ -31,11 +31,10 @@ Two parts that never mix:
 import dataclasses
 import itertools
 
-import numpy as np
-
 from katana_sm.core.config import check_choice, check_range
 from katana_sm.core.model import Model
 from katana_sm.core.saw import Rows, SAW
+import numpy as np
 
 
 def negative_distance(x_pred, x_target):

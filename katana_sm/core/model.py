@@ -33,10 +33,9 @@ positions ``x_hand``, ``x_target`` (m, shape ``(m,)``).
 
 import json
 
-import numpy as np
-
 from katana_sm.core.config import as_dict
 from katana_sm.core.space import SensorimotorSpace
+import numpy as np
 
 
 def dataclass_from_dict(cls, values):
@@ -119,4 +118,3 @@ class Model:
 def ternary(values):
     """Return ``sign(values)`` as floats in {-1, 0, 1}."""
     return np.sign(np.asarray(values, dtype=float))
-

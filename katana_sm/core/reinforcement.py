@@ -27,10 +27,9 @@ It learns nothing from babbling and adapts only within a trial.
 import dataclasses
 import json
 
-import numpy as np
-
 from katana_sm.core.config import check_choice, check_range
 from katana_sm.core.model import Model
+import numpy as np
 
 
 @dataclasses.dataclass(frozen=True)

@@ -17,9 +17,8 @@
 import dataclasses
 import typing
 
-import numpy as np
-
 from katana_sm.core.config import ConfigError
+import numpy as np
 
 
 @dataclasses.dataclass(frozen=True)

@@ -14,11 +14,10 @@
 
 """The paper's 1-DOF toy: one joint moving a point along a 1-D visual field."""
 
-import numpy as np
-
 from katana_sm.core.body import Body
 from katana_sm.core.config import check_choice
 from katana_sm.core.space import SensorimotorSpace
+import numpy as np
 
 
 class ToyArm(Body):

@@ -1,0 +1,41 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Code style as ament_flake8 checks it, or plain flake8 with ament's settings."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.mark.linter
+def test_flake8():
+    try:
+        from ament_flake8.main import main_with_errors
+    except ImportError:
+        main_with_errors = None
+    if main_with_errors is not None:
+        rc, errors = main_with_errors(argv=[ROOT])
+        assert rc == 0, 'Found %d code style errors / warnings:\n' % len(errors) + \
+            '\n'.join(errors)
+        return
+    # setup.cfg's [flake8] section holds ament_flake8's configuration.
+    result = subprocess.run([sys.executable, '-m', 'flake8', '--config',
+                             os.path.join(ROOT, 'setup.cfg'), ROOT],
+                            capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 0, 'flake8 found:\n' + result.stdout + result.stderr
