@@ -63,8 +63,9 @@ class DSMConfig:
         held (default); ``exhaustive`` scores all 3^n commands.
     :param respect_limits: an extension: never command a joint that sits at a limit
         further into it (the paper's model does not know its limits).
-    :param magnitude: ``fixed`` commands of +-1; ``adaptive`` scales the chosen
-        command so the predicted hand lands nearest the target (an extension).
+    :param magnitude: ``fixed`` commands of +-1; ``adaptive`` scores each candidate
+        at the fraction of a step that brings the predicted hand nearest the target,
+        and commands that fraction (an extension, off by default).
     """
 
     vigilance: float = 0.1
@@ -229,29 +230,41 @@ class DynamicSensoryMotor(Model):
         x_world = x_n * scale + self.space.sensor_low
         x_target = np.asarray(x_target, dtype=float)
         now = self.reward(x_world, x_target)
+        adaptive = self.config.magnitude == 'adaptive'
         if self.config.select == 'jointwise':
             candidates = np.array([0.0, -1.0, 1.0])
-            # eq. 21 for each joint alone: (n, 3, m) predicted positions
-            x_pred = x_world + candidates[None, :, None] * (laws * scale)[:, None, :]
-            gain = self.reward(x_pred, x_target) - now  # eq. 24-28
+            # eq. 21 for each joint alone: (n, 3, m) predicted displacements
+            moves = candidates[None, :, None] * (laws * scale)[:, None, :]
+            magnitude = self._best_fraction(moves, x_target - x_world) if adaptive else 1.0
+            gain = self.reward(x_world + magnitude[..., None] * moves if adaptive
+                               else x_world + moves, x_target) - now  # eq. 24-28
             if self.config.respect_limits:
                 allowed = self._allowed(theta_n[:, None], candidates[None, :])
                 gain = np.where(allowed, gain, -np.inf)
-            command = candidates[np.argmax(gain, axis=1)]
+            best = np.argmax(gain, axis=1)
+            command = candidates[best]
+            if adaptive:
+                command = command * magnitude[np.arange(len(best)), best]
         else:
             combos = self._combos
-            x_pred = x_world + combos @ (laws * scale)
-            gain = self.reward(x_pred, x_target) - now
+            moves = combos @ (laws * scale)
+            magnitude = self._best_fraction(moves, x_target - x_world) if adaptive else 1.0
+            gain = self.reward(x_world + (magnitude[:, None] * moves if adaptive else moves),
+                               x_target) - now
             if self.config.respect_limits:
                 gain = np.where(self._allowed(theta_n, combos).all(axis=1), gain, -np.inf)
-            command = combos[int(np.argmax(gain))].copy()
-        if self.config.magnitude == 'adaptive' and np.any(command):
-            displacement = (laws * scale).T @ command
-            norm2 = float(displacement @ displacement)
-            if norm2 > 0.0:
-                alpha = float(np.clip(displacement @ (x_target - x_world) / norm2, 0.0, 1.0))
-                command = command * alpha
+            best = int(np.argmax(gain))
+            command = combos[best] * (magnitude[best] if adaptive else 1.0)
         return command
+
+    @staticmethod
+    def _best_fraction(moves, to_target):
+        """Fraction in [0, 1] of each predicted move that lands nearest the target."""
+        norm2 = np.sum(moves * moves, axis=-1)
+        along = moves @ to_target
+        with np.errstate(divide='ignore', invalid='ignore'):
+            fraction = np.where(norm2 > 0.0, along / norm2, 0.0)
+        return np.clip(fraction, 0.0, 1.0)
 
     # -- checkpoints ----------------------------------------------------------------
 

@@ -48,10 +48,14 @@ class ToyArm(Body):
         return np.clip(x, 0.0, 1.0)
 
     def true_slope(self, theta):
-        """Return ``dx/dtheta`` (0 where x saturates)."""
-        theta = np.asarray(theta, dtype=float)
+        """Return ``dx/dtheta`` for postures ``(..., 1)`` as ``(...)``; 0 where x saturates."""
+        theta = np.asarray(theta, dtype=float)[..., 0]
         slope = np.where(theta <= 0.5, 0.5, 1.5)
-        return np.where(self.forward(theta)[..., 0] >= 1.0, 0.0, slope)
+        return np.where(self.forward(theta) >= 1.0, 0.0, slope)
+
+    def jacobian(self, theta):
+        """Return ``dx/dtheta`` as a ``(..., 1, 1)`` Jacobian."""
+        return self.true_slope(theta)[..., None, None]
 
 
 class SweepBabbling:

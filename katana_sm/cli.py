@@ -1,0 +1,128 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``katana-sm`` command line.
+
+``katana-sm reproduce toy --out DIR [--seed S] [--set key=value ...]``
+``katana-sm reproduce katana --seeds N --out DIR [--set key=value ...]``
+``katana-sm demo --out DIR``: the main job on the embedded defaults.
+"""
+
+import argparse
+import importlib
+import os
+import sys
+
+from katana_sm.core.checkpoint import CheckpointError
+from katana_sm.core.config import ConfigError, parse_assignments
+
+
+def _reproduce_toy(args):
+    from katana_sm.experiments import toy
+    overrides = parse_assignments(args.set)
+    if args.seed is not None:
+        overrides['seed'] = args.seed
+    report, paths = toy.reproduce(args.out, overrides, progress=not args.quiet)
+    return report, paths
+
+
+def _reproduce_katana(args):
+    try:
+        katana = importlib.import_module('katana_sm.experiments.katana')
+    except ImportError as err:
+        raise SystemExit(f'katana-sm: the Katana experiment is not available: {err}')
+    overrides = parse_assignments(args.set)
+    if args.seed is not None:
+        overrides['seed'] = args.seed
+    if args.body is not None:
+        overrides['body'] = args.body
+    if args.vision is not None:
+        overrides['vision'] = args.vision
+    return katana.reproduce(args.out, seeds=args.seeds, overrides=overrides,
+                            progress=not args.quiet)
+
+
+def _print_report(report, paths, out):
+    summary_md = os.path.join(out, 'summary.md')
+    if os.path.exists(summary_md):
+        with open(summary_md, encoding='utf-8') as stream:
+            print(stream.read())
+    figures = [p for p in paths if str(p).endswith('.png')]
+    if figures:
+        print('figures:')
+        for path in figures:
+            print('  ' + str(path))
+    print('all outputs in ' + os.path.abspath(out))
+
+
+def cmd_reproduce(args):
+    if args.experiment == 'toy':
+        report, paths = _reproduce_toy(args)
+    else:
+        result = _reproduce_katana(args)
+        report, paths = result if isinstance(result, tuple) else (result, [])
+    _print_report(report, paths, args.out)
+    return 0
+
+
+def cmd_demo(args):
+    """Run the main job on the embedded defaults."""
+    args.set = []
+    args.experiment = 'toy'
+    toy_out = os.path.join(args.out, 'toy')
+    report, paths = _reproduce_toy(argparse.Namespace(**{**vars(args), 'out': toy_out}))
+    _print_report(report, paths, toy_out)
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='katana-sm',
+        description='Sensorimotor strategies (AS, DSM, RL) for reaching and tool use on a '
+                    'Katana arm (Braud, Pitti & Gaussier 2015).')
+    sub = parser.add_subparsers(dest='command', required=True)
+
+    rep = sub.add_parser('reproduce', help="reproduce the paper's experiments")
+    rep.add_argument('experiment', choices=('toy', 'katana'))
+    rep.add_argument('--out', required=True, help='output directory')
+    rep.add_argument('--seed', type=int, default=None, help='base random seed')
+    rep.add_argument('--seeds', type=int, default=1, help='number of seeds (katana)')
+    rep.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                     help="override a parameter by its dotted name, e.g. 'dsm.vigilance=0.05'")
+    rep.add_argument('--body', default=None, help='katana: kinematic or pybullet')
+    rep.add_argument('--vision', default=None, help='katana: truth or camera')
+    rep.add_argument('--quiet', action='store_true', help='no progress bar')
+    rep.set_defaults(func=cmd_reproduce)
+
+    demo = sub.add_parser('demo', help='run the main job on the embedded defaults')
+    demo.add_argument('--out', default='results', help='output directory')
+    demo.add_argument('--seed', type=int, default=0)
+    demo.add_argument('--quiet', action='store_true', help='no progress bar')
+    demo.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, CheckpointError) as err:
+        print(f'katana-sm: error: {err}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

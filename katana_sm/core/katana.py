@@ -1,0 +1,258 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The Neuronics Katana 6M180 arm, four joints: base pan, shoulder, elbow, wrist pitch.
+
+Conventions (shared with the pybullet URDF of ``katana_sm/sim``):
+
+- Joints, in this order, as the Katana's ROS driver names them:
+  ``katana_motor1_pan_joint``, ``katana_motor2_lift_joint``,
+  ``katana_motor3_lift_joint``, ``katana_motor4_lift_joint``; limits (rad)
+  [-3.0255, 2.8911], [-0.1352, 2.1686], [-2.2218, 2.0542], [-2.0333, 1.8761];
+  speed limits 2.21, 1.19, 1.19, 2.21 rad/s.
+- Base frame per REP 103: x forward, y left, z up. The pan joint turns about
+  +z; the shoulder axis is on the z axis at height ``h = 0.2015`` m.
+- Links: upper arm ``L1 = 0.190`` m, forearm ``L2 = 0.139`` m, wrist-pitch
+  axis to the tool centre point ``L3 = 0.3028`` m (angle gripper); a tool adds
+  ``tool_length`` (default 0.15 m, a rake-like stick) to ``L3``.
+- Planar chain in the vertical plane turned by ``theta1``: ``theta2`` is the
+  upper arm's elevation above the horizontal (0 = horizontal forward, pi/2 =
+  straight up); ``theta3`` and ``theta4`` are relative angles (0 = straight
+  continuation); all three turn about the pan-rotated -y axis, positive =
+  upward. With ``phi2 = theta2``, ``phi3 = theta2 + theta3`` and
+  ``phi4 = theta2 + theta3 + theta4``::
+
+      r = L1 cos phi2 + L2 cos phi3 + L3 cos phi4
+      z = h + L1 sin phi2 + L2 sin phi3 + L3 sin phi4
+      x = r cos theta1,  y = r sin theta1
+
+- One command step moves a joint by ``step`` rad (default 0.01, SPEC): at a
+  control period of 10 ms that is 1 rad/s, within every speed limit.
+
+The sensor box (for the models' normalisation) is fixed by the eyes, not by
+the body: :func:`workspace_box` bounds the workspace of the longest arm used
+(with the tool), and the arm with and without the tool share it, so a model
+sees the same space before and after the tool is added.
+"""
+
+from katana_sm.core.body import Body
+from katana_sm.core.config import check_range, ConfigError
+from katana_sm.core.space import SensorimotorSpace
+import numpy as np
+
+#: Joint names, in the order of ``theta``.
+JOINT_NAMES = ('katana_motor1_pan_joint', 'katana_motor2_lift_joint',
+               'katana_motor3_lift_joint', 'katana_motor4_lift_joint')
+#: Lower joint limits (rad).
+JOINT_LOW = (-3.0255, -0.1352, -2.2218, -2.0333)
+#: Upper joint limits (rad).
+JOINT_HIGH = (2.8911, 2.1686, 2.0542, 1.8761)
+#: Joint speed limits (rad/s).
+SPEED_LIMITS_RAD_S = (2.21, 1.19, 1.19, 2.21)
+#: Height of the shoulder axis above the base frame (m).
+SHOULDER_HEIGHT_M = 0.2015
+#: The shoulder point, centre of the target scaling with the tool (m).
+SHOULDER_M = (0.0, 0.0, SHOULDER_HEIGHT_M)
+#: Upper arm length, shoulder to elbow axis (m).
+UPPER_ARM_M = 0.190
+#: Forearm length, elbow to wrist-pitch axis (m).
+FOREARM_M = 0.139
+#: Wrist-pitch axis to the tool centre point, angle gripper (m).
+WRIST_TO_TCP_M = 0.3028
+#: Length the default tool adds to the last segment (m).
+DEFAULT_TOOL_LENGTH_M = 0.15
+#: Joint displacement per command step (rad).
+DEFAULT_STEP_RAD = 0.01
+
+
+def workspace_box(max_tool_length=DEFAULT_TOOL_LENGTH_M, margin=0.01):
+    """
+    Return a box that holds every hand position of the arm with any tool up to a length.
+
+    The bound is analytic: the hand is at most ``R = L1 + L2 + L3 + tool`` from
+    the shoulder, the pan turns more than half a turn each way (so x and y span
+    ``[-R, R]``), the arm can point straight up, and the lowest hand has the upper
+    arm at its lowest elevation and the rest hanging straight down.
+
+    :param max_tool_length: longest tool the box must hold (m).
+    :param margin: added on every side (m).
+    :return: ``(low, high)``, tuples of 3 floats (m).
+    """
+    check_range('tool_length', max_tool_length, 0.0, 1.0)
+    check_range('margin', margin, 0.0, 1.0)
+    last = WRIST_TO_TCP_M + max_tool_length
+    reach = UPPER_ARM_M + FOREARM_M + last
+    lowest = SHOULDER_HEIGHT_M + UPPER_ARM_M * np.sin(min(JOINT_LOW[1], 0.0)) - FOREARM_M - last
+    low = (-reach - margin, -reach - margin, float(lowest) - margin)
+    high = (reach + margin, reach + margin, SHOULDER_HEIGHT_M + reach + margin)
+    return low, high
+
+
+def katana_space(step=DEFAULT_STEP_RAD, sensor_box=None):
+    """
+    Return the Katana's sensorimotor space.
+
+    :param step: joint displacement per command step (rad).
+    :param sensor_box: ``(low, high)`` of the sensor box (m); default
+        :func:`workspace_box` for the default tool.
+    """
+    low, high = sensor_box if sensor_box is not None else workspace_box()
+    return SensorimotorSpace(JOINT_LOW, JOINT_HIGH, tuple(low), tuple(high), float(step),
+                             JOINT_NAMES)
+
+
+class KatanaArm(Body):
+    """
+    The 4-DOF Katana, hand = tool centre point, positions in metres in the base frame.
+
+    ``theta`` is ``(..., 4)`` (rad), ``x`` is ``(..., 3)`` (m). Commands move each
+    joint by ``command_i * step`` and are clamped to the joint limits
+    (:meth:`Body.step`).
+
+    :param tool_length: length the tool adds to the last segment (m, 0 = no tool).
+    :param step: joint displacement per command step (rad, default 0.01).
+    :param sensor_box: ``(low, high)`` of the sensor box (m); default
+        :func:`workspace_box` for the default tool. Give the arm with and without
+        its tool the same box.
+    """
+
+    def __init__(self, tool_length=0.0, step=DEFAULT_STEP_RAD, sensor_box=None):
+        check_range('tool_length', tool_length, 0.0, 1.0)
+        check_range('step', step, 0.0, 0.5, low_open=True)
+        super().__init__(katana_space(step, sensor_box))
+        self.tool_length = float(tool_length)
+        self.lengths = np.array([UPPER_ARM_M, FOREARM_M, WRIST_TO_TCP_M + self.tool_length])
+        low, high = np.array(self.space.sensor_low), np.array(self.space.sensor_high)
+        box_low, box_high = workspace_box(self.tool_length, margin=0.0)
+        if np.any(np.array(box_low) < low) or np.any(np.array(box_high) > high):
+            raise ConfigError('tool_length', f'an arm with a {self.tool_length} m tool leaves '
+                              f'the sensor box {tuple(low)}..{tuple(high)}; give a larger '
+                              'sensor_box')
+
+    def __repr__(self):
+        return f'KatanaArm(tool_length={self.tool_length}, step={self.space.step})'
+
+    def with_tool(self, tool_length):
+        """Return the same arm (same space, same eyes) holding a tool of another length."""
+        box = (self.space.sensor_low, self.space.sensor_high)
+        return KatanaArm(tool_length, self.space.step, box)
+
+    @property
+    def reach_m(self):
+        """Longest distance from the shoulder to the hand (m)."""
+        return float(self.lengths.sum())
+
+    def _angles(self, theta):
+        theta = np.asarray(theta, dtype=float)
+        if theta.shape[-1:] != (4,):
+            raise ValueError(f'theta must have shape (..., 4), got {theta.shape}')
+        phi = np.cumsum(theta[..., 1:], axis=-1)  # phi2, phi3, phi4
+        return theta[..., 0], phi
+
+    def forward(self, theta):
+        """Return the tool centre point for joints ``theta`` (``(..., 4)`` -> ``(..., 3)``)."""
+        pan, phi = self._angles(theta)
+        r = np.cos(phi) @ self.lengths
+        z = SHOULDER_HEIGHT_M + np.sin(phi) @ self.lengths
+        return np.stack([r * np.cos(pan), r * np.sin(pan), z], axis=-1)
+
+    def jacobian(self, theta):
+        """
+        Return the position Jacobian ``d x / d theta`` (``(..., 4)`` -> ``(..., 3, 4)``, m/rad).
+
+        Column 1 is the pan's: ``r (-sin theta1, cos theta1, 0)``. For a lift joint
+        ``j``, the segments from ``j`` on turn: ``dr = -sum_k>=j L_k sin phi_k`` and
+        ``dz = sum_k>=j L_k cos phi_k``, and ``dr`` is turned by the pan.
+        """
+        pan, phi = self._angles(theta)
+        lc = np.cos(phi) * self.lengths
+        ls = np.sin(phi) * self.lengths
+        r = lc.sum(axis=-1)
+        # Suffix sums: segments j..3 turn with lift joint j.
+        dr = -np.cumsum(ls[..., ::-1], axis=-1)[..., ::-1]
+        dz = np.cumsum(lc[..., ::-1], axis=-1)[..., ::-1]
+        c, s = np.cos(pan), np.sin(pan)
+        jac = np.empty(pan.shape + (3, 4))
+        jac[..., 0, 0] = -r * s
+        jac[..., 1, 0] = r * c
+        jac[..., 2, 0] = 0.0
+        jac[..., 0, 1:] = dr * c[..., None]
+        jac[..., 1, 1:] = dr * s[..., None]
+        jac[..., 2, 1:] = dz
+        return jac
+
+    def inverse(self, x, near=None, n_orientations=720):
+        """
+        Find joint positions within the limits that put the hand at ``x``, if any.
+
+        The last segment's absolute angle ``phi4`` is searched on a grid of
+        ``n_orientations`` values; for each, the wrist point is solved in closed form
+        (both elbow solutions, both pan solutions), so every posture returned puts
+        the hand exactly at ``x`` (to rounding). A point reported unreachable may
+        still be reachable through a sliver of orientations the grid misses.
+
+        :param x: hand positions (m), shape ``(p, 3)`` or ``(3,)``.
+        :param near: among the solutions, the one nearest to this posture is returned
+            (L1 distance in rad; default the mid-range posture).
+        :param n_orientations: grid size for ``phi4``.
+        :return: ``(theta, ok)``: postures ``(p, 4)`` (NaN where none) and a bool mask
+            ``(p,)``; for a ``(3,)`` input, ``(4,)`` and a bool.
+        """
+        x = np.asarray(x, dtype=float)
+        single = x.ndim == 1
+        points = np.atleast_2d(x)
+        if points.shape[-1] != 3:
+            raise ValueError(f'x must have shape (p, 3) or (3,), got {x.shape}')
+        near = self.mid_posture() if near is None else np.asarray(near, dtype=float)
+        low, high = np.array(self.space.joint_low), np.array(self.space.joint_high)
+        l1, l2, l3 = self.lengths
+        phi4 = np.linspace(-np.pi, np.pi, int(n_orientations), endpoint=False)
+        out = np.full((len(points), 4), np.nan)
+        ok = np.zeros(len(points), dtype=bool)
+        for p, (px, py, pz) in enumerate(points):
+            rho = np.hypot(px, py)
+            azimuth = np.arctan2(py, px) if rho > 1e-12 else 0.0
+            # theta1 = azimuth + k pi reaches the point with r = (-1)^k rho.
+            ks = np.arange(-2, 3)
+            pans = azimuth + ks * np.pi
+            keep = (pans >= low[0]) & (pans <= high[0])
+            pans, signs = pans[keep], np.where(ks[keep] % 2 == 0, 1.0, -1.0)
+            wr = signs[:, None] * rho - l3 * np.cos(phi4)[None, :]
+            wz = (pz - SHOULDER_HEIGHT_M) - l3 * np.sin(phi4)[None, :]
+            d2 = wr ** 2 + wz ** 2
+            cos3 = (d2 - l1 ** 2 - l2 ** 2) / (2 * l1 * l2)
+            valid = np.abs(cos3) <= 1.0
+            elbow = np.arccos(np.clip(cos3, -1.0, 1.0))
+            best = None
+            for sign3 in (1.0, -1.0):
+                t3 = sign3 * elbow
+                t2 = np.arctan2(wz, wr) - np.arctan2(l2 * np.sin(t3), l1 + l2 * np.cos(t3))
+                t2 = (t2 + np.pi) % (2 * np.pi) - np.pi
+                t4 = (phi4[None, :] - t2 - t3 + np.pi) % (2 * np.pi) - np.pi
+                pan = np.broadcast_to(pans[:, None], t2.shape)
+                cand = np.stack([pan, t2, t3, t4], axis=-1).reshape(-1, 4)
+                good = valid.reshape(-1) & np.all((cand >= low) & (cand <= high), axis=1)
+                if not np.any(good):
+                    continue
+                cand = cand[good]
+                cost = np.abs(cand - near).sum(axis=1)
+                j = int(np.argmin(cost))
+                if best is None or cost[j] < best[0]:
+                    best = (cost[j], cand[j])
+            if best is not None:
+                out[p], ok[p] = best[1], True
+        if single:
+            return out[0], bool(ok[0])
+        return out, ok

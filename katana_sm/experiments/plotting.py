@@ -1,0 +1,37 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Matplotlib set-up shared by the experiments: headless (Agg) and one colour per model."""
+
+import matplotlib
+
+matplotlib.use('Agg')
+
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+
+#: The paper's colours: red for RL, blue for AS, green for DSM.
+COLOURS = {'AS': 'tab:blue', 'DSM': 'tab:green', 'RL': 'tab:red', 'oracle': 'black',
+           'random walk': 'tab:gray'}
+
+
+def figure(*args, **kwargs):
+    """Return ``plt.subplots(*args, **kwargs)`` with a layout that fits the labels."""
+    kwargs.setdefault('constrained_layout', True)
+    return plt.subplots(*args, **kwargs)
+
+
+def save(fig, path):
+    """Write ``fig`` to ``path`` (PNG, 120 dpi) and close it."""
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

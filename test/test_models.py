@@ -1,0 +1,212 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The three strategies as SPEC reads them: learning, acting, and their options."""
+
+from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
+from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
+from katana_sm.core.models import build_model
+from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
+from katana_sm.core.toy import ToyArm
+import numpy as np
+import pytest
+
+
+def babble_linear(body, models, steps, rng, one_joint=False):
+    theta = body.mid_posture()
+    command = np.zeros(body.n_joints)
+    for t in range(steps):
+        if t % 7 == 0:
+            command = rng.integers(-1, 2, body.n_joints).astype(float)
+            if one_joint:
+                command[rng.integers(body.n_joints)] = 0.0
+        # Turn back before a limit: these tests are about free motion.
+        near_high = theta + command * body.space.step > np.asarray(body.space.joint_high) - 0.05
+        near_low = theta + command * body.space.step < np.asarray(body.space.joint_low) + 0.05
+        command = np.where(near_high | near_low, -command, command)
+        x = body.forward(theta)
+        for m in models:
+            m.learn(theta, command, x)
+        theta = body.step(theta, command)
+    return theta
+
+
+def test_as_recruits_where_no_neuron_is_vigilant_enough():
+    body = ToyArm()
+    model = AbsoluteStrategy(body.space, ASConfig(vigilance=0.9))
+    for x in (0.0, 0.05, 0.09, 0.11, 0.3):
+        model.learn([x], [0.0], [x])
+    # 0.05 and 0.09 are within 0.1 of the neuron at 0: only 0.11 and 0.3 recruit
+    assert model.n_neurons == 3
+
+
+def test_as_every_step_update_tracks_a_changed_body_but_recruit_only_does_not():
+    body = ToyArm()
+    every = AbsoluteStrategy(body.space, ASConfig(vigilance=0.9))
+    literal = AbsoluteStrategy(body.space, ASConfig(vigilance=0.9, update='recruit_only'))
+    for m in (every, literal):
+        m.learn([0.2], [0.0], [0.5])
+        m.learn([0.6], [0.0], [0.5])  # same view, new posture (a tool)
+    assert every.goal([0.5])[0] == pytest.approx(0.6)
+    assert literal.goal([0.5])[0] == pytest.approx(0.2)
+
+
+def test_as_steps_each_joint_toward_its_goal_and_stops_in_the_dead_band(linear_body):
+    model = AbsoluteStrategy(linear_body.space, ASConfig(vigilance=0.99))
+    goal = np.array([0.5, -0.5])
+    model.learn(goal, np.zeros(2), linear_body.forward(goal))
+    target = linear_body.forward(goal)
+    assert model.act(np.zeros(2), linear_body.forward(np.zeros(2)), target).tolist() == [1, -1]
+    near = goal + np.array([0.004, -0.02])
+    assert model.act(near, linear_body.forward(near), target).tolist() == [0, 1]
+
+
+def test_as_without_neurons_does_not_move(linear_body):
+    model = AbsoluteStrategy(linear_body.space)
+    assert model.act(np.zeros(2), np.zeros(2), np.ones(2)).tolist() == [0, 0]
+
+
+def test_dsm_learns_a_law_in_one_shot_at_recruitment():
+    body = ToyArm()
+    model = DynamicSensoryMotor(body.space, DSMConfig(vigilance=0.1, lms_rate=0.0))
+    theta = np.zeros(1)
+    for _ in range(30):
+        x = body.forward(theta)
+        model.learn(theta, [1.0], x)
+        theta = body.step(theta, [1.0])
+    assert model.n_neurons == 1
+    assert model.laws(0)[0, 0] == pytest.approx(0.5 * 0.01)
+
+
+def test_dsm_recruits_one_neuron_per_moving_joint_and_their_sum_matches(linear_body):
+    model = DynamicSensoryMotor(linear_body.space, DSMConfig(vigilance=1e-6))
+    theta = linear_body.mid_posture()
+    command = np.array([1.0, -1.0])
+    model.learn(theta, command, linear_body.forward(theta))
+    nxt = linear_body.step(theta, command)
+    model.learn(nxt, command, linear_body.forward(nxt))
+    assert model.neurons_per_layer == [1, 1]
+    predicted = model.predict(theta, command)
+    observed = linear_body.forward(nxt) - linear_body.forward(theta)
+    np.testing.assert_allclose(predicted, observed, atol=1e-12)
+
+
+def test_dsm_does_not_recruit_in_a_layer_whose_joint_did_not_move(linear_body):
+    model = DynamicSensoryMotor(linear_body.space, DSMConfig(vigilance=1e-6))
+    theta = linear_body.mid_posture()
+    command = np.array([0.0, 1.0])
+    model.learn(theta, command, linear_body.forward(theta))
+    nxt = linear_body.step(theta, command)
+    model.learn(nxt, command, linear_body.forward(nxt))
+    assert model.neurons_per_layer == [0, 1]
+
+
+@pytest.mark.parametrize('select', ['jointwise', 'exhaustive'])
+def test_dsm_learned_jacobian_reaches_a_target_on_a_linear_body(linear_body, select):
+    rng = np.random.default_rng(0)
+    model = DynamicSensoryMotor(linear_body.space, DSMConfig(vigilance=0.01, select=select))
+    # One joint at a time, so that each recruitment sees one column of the Jacobian.
+    babble_linear(linear_body, [model], 3000, rng, one_joint=True)
+    np.testing.assert_allclose(model.jacobian(linear_body.mid_posture()), linear_body.matrix,
+                               atol=0.05)
+    target = linear_body.forward(np.array([0.4, -0.3]))
+    theta = linear_body.mid_posture()
+    for _ in range(150):
+        theta = linear_body.step(theta, model.act(theta, linear_body.forward(theta), target))
+    assert np.linalg.norm(linear_body.forward(theta) - target) < 0.02
+
+
+def test_dsm_a_new_reward_is_a_new_task_without_new_learning(linear_body):
+    rng = np.random.default_rng(0)
+    model = DynamicSensoryMotor(linear_body.space, DSMConfig(vigilance=0.01))
+    babble_linear(linear_body, [model], 2000, rng)
+    theta = linear_body.mid_posture()
+    x = linear_body.forward(theta)
+    target = x + np.array([0.5, 0.0])
+    toward = model.act(theta, x, target)
+    n_before = model.n_neurons
+    model.reward = lambda x_pred, x_t: np.linalg.norm(np.asarray(x_pred) - x_t, axis=-1)
+    away = model.act(theta, x, target)
+    assert model.n_neurons == n_before
+    assert np.linalg.norm(linear_body.forward(theta + away * 0.01) - target) > \
+        np.linalg.norm(linear_body.forward(theta + toward * 0.01) - target)
+
+
+def test_dsm_respecting_limits_never_pushes_a_joint_at_its_limit():
+    body = ToyArm()
+    model = DynamicSensoryMotor(body.space, DSMConfig(respect_limits=True, vigilance=0.01))
+    model.learn([0.5], [1.0], [0.25])
+    model.learn([0.51], [1.0], [0.265])  # a law of +1.5 is learned
+    assert model.act([1.0], [1.0], [1.5]).tolist() == [0.0]
+    free = DynamicSensoryMotor(body.space, DSMConfig(vigilance=0.01))
+    free.learn([0.5], [1.0], [0.25])
+    free.learn([0.51], [1.0], [0.265])
+    assert free.act([1.0], [1.0], [1.5]).tolist() == [1.0]
+
+
+def test_dsm_adaptive_magnitude_does_not_overshoot():
+    body = ToyArm()
+    model = DynamicSensoryMotor(body.space, DSMConfig(magnitude='adaptive', vigilance=1e-6))
+    model.learn([0.1], [1.0], body.forward([0.1]))
+    model.learn([0.11], [1.0], body.forward([0.11]))
+    command = model.act([0.2], body.forward([0.2]), body.forward([0.2]) + 0.001)
+    assert 0.0 < command[0] < 1.0
+    assert command[0] == pytest.approx(0.001 / 0.005)
+
+
+def test_rl_same_seed_same_commands():
+    body = ToyArm()
+    runs = []
+    for _ in range(2):
+        model = ReinforcementStrategy(body.space, RLConfig(), rng=np.random.default_rng(7))
+        theta, out = np.array([0.5]), []
+        for _ in range(100):
+            c = model.act(theta, body.forward(theta), [0.9])
+            out.append(c[0])
+            theta = body.step(theta, c)
+        runs.append(out)
+    assert runs[0] == runs[1]
+
+
+def test_rl_reward_toward_target_strengthens_the_rewarded_direction():
+    body = ToyArm()
+    model = ReinforcementStrategy(body.space, RLConfig(reward='progress', noise=0.0),
+                                  rng=np.random.default_rng(0))
+    model.weights = np.array([0.6])  # commands +1
+    theta = np.array([0.2])
+    for _ in range(5):
+        theta = body.step(theta, model.act(theta, body.forward(theta), [0.8]))
+    assert model.weights[0] > 0.6
+
+
+def test_rl_reset_starts_a_new_trial():
+    body = ToyArm()
+    model = ReinforcementStrategy(body.space, RLConfig(), rng=np.random.default_rng(0))
+    model.weights = np.array([3.0])
+    model.reset()
+    assert model.weights.tolist() == [0.0]
+
+
+def test_rl_requires_a_generator():
+    with pytest.raises(TypeError, match='Generator'):
+        ReinforcementStrategy(ToyArm().space, rng=np.random.RandomState(0))
+
+
+def test_build_model_knows_the_three_strategies_and_rejects_others():
+    space = ToyArm().space
+    assert build_model('AS', space).name == 'AS'
+    assert build_model('DSM', space).name == 'DSM'
+    assert build_model('RL', space, rng=np.random.default_rng(0)).name == 'RL'
+    with pytest.raises(ValueError, match='unknown model'):
+        build_model('SVM', space)
