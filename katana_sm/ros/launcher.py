@@ -1,0 +1,205 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Start a node graph as child processes on the DDS backend, and stop all of it.
+
+Each node runs as ``python -m katana_sm.ros.launcher <module> --ros-args ...`` (which
+calls the module's ``main(args)``) in its own process group, with
+``KATANA_SM_BACKEND=dds``. On Ctrl-C or SIGTERM the launcher sends SIGINT to every
+group, then SIGTERM and finally SIGKILL to those still alive after the grace period.
+On Linux a child also gets SIGTERM if the launcher itself dies, so nothing is orphaned.
+"""
+
+import ctypes
+import dataclasses
+import importlib
+import os
+import signal
+import subprocess
+import sys
+import time
+
+_PR_SET_PDEATHSIG = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class NodeSpec:
+    """
+    One node of a graph.
+
+    :param module: the node's module, e.g. ``'katana_sm.nodes.dsm_controller'`` (it has
+        ``main(args=None)``).
+    :param name: node name (``__node`` remap), None for the module's default.
+    :param namespace: e.g. ``'/dsm'``, None for the root namespace.
+    :param params_files: ROS 2 params files, applied in order.
+    :param remaps: ``(from, to)`` topic remaps.
+    :param parameters: ``{name: value}`` given as ``-p name:=value`` (last word).
+    """
+
+    module: str
+    name: str = None
+    namespace: str = None
+    params_files: tuple = ()
+    remaps: tuple = ()
+    parameters: tuple = ()
+
+    @property
+    def label(self):
+        return '/'.join(p for p in ((self.namespace or '').strip('/'),
+                                    self.name or self.module.rpartition('.')[2]) if p)
+
+    def ros_args(self):
+        """Return the ``--ros-args ...`` list that configures this node."""
+        args = ['--ros-args']
+        if self.namespace:
+            args += ['-r', f'__ns:={self.namespace}']
+        if self.name:
+            args += ['-r', f'__node:={self.name}']
+        for path in self.params_files:
+            args += ['--params-file', str(path)]
+        for src, dst in self.remaps:
+            args += ['-r', f'{src}:={dst}']
+        for name, value in dict(self.parameters).items():
+            args += ['-p', f'{name}:={_yaml_scalar(value)}']
+        return args
+
+    def command(self):
+        return [sys.executable, '-m', 'katana_sm.ros.launcher', self.module] + self.ros_args()
+
+
+def _yaml_scalar(value):
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(_yaml_scalar(v) for v in value) + ']'
+    return str(value)
+
+
+def _die_with_parent():
+    """In the child, before exec: get SIGTERM when the launcher dies (Linux only)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
+class Launcher:
+    """
+    A running graph: :meth:`start`, :meth:`wait`, :meth:`shutdown` (or a ``with`` block).
+
+    :param specs: the :class:`NodeSpec` list.
+    :param env: extra environment for the children (``ROS_DOMAIN_ID`` etc.).
+    :param grace_s: how long each of SIGINT and SIGTERM is given before escalating.
+    :param log: where the launcher writes its own lines (default stderr).
+    """
+
+    def __init__(self, specs, env=None, grace_s=5.0, log=None):
+        self.specs = list(specs)
+        self.env = dict(os.environ, **(env or {}), KATANA_SM_BACKEND='dds')
+        self.grace_s = float(grace_s)
+        self.log = log or sys.stderr
+        self.processes = []
+        self._stop = False
+
+    def _say(self, text):
+        print(f'[launcher] {text}', file=self.log, flush=True)
+
+    def start(self):
+        for spec in self.specs:
+            process = subprocess.Popen(spec.command(), env=self.env, process_group=0,
+                                       preexec_fn=_die_with_parent)
+            self.processes.append((spec, process))
+            self._say(f'started {spec.label} (pid {process.pid})')
+        return self
+
+    def pids(self):
+        return [process.pid for _, process in self.processes]
+
+    def alive(self):
+        return [(spec, p) for spec, p in self.processes if p.poll() is None]
+
+    def _signal_all(self, signum):
+        for spec, process in self.alive():
+            try:
+                os.killpg(process.pid, signum)
+            except ProcessLookupError:
+                pass
+
+    def _wait_all(self, timeout_s):
+        end = time.monotonic() + timeout_s
+        while self.alive() and time.monotonic() < end:
+            time.sleep(0.05)
+        return not self.alive()
+
+    def shutdown(self):
+        """SIGINT every node, then SIGTERM, then SIGKILL; return when all are reaped."""
+        for signum, wait_s in ((signal.SIGINT, self.grace_s), (signal.SIGTERM, self.grace_s),
+                               (signal.SIGKILL, self.grace_s)):
+            if not self.alive():
+                break
+            if signum != signal.SIGINT:
+                self._say(f'{len(self.alive())} node(s) still running: '
+                          f'{signal.Signals(signum).name}')
+            self._signal_all(signum)
+            self._wait_all(wait_s)
+        for spec, process in self.processes:
+            process.wait()
+            self._say(f'{spec.label} exited with {process.returncode}')
+
+    def wait(self):
+        """Block until every node has exited or SIGINT/SIGTERM arrives; then shut down."""
+        def on_signal(signum, frame):
+            self._stop = True
+
+        previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            reported = set()
+            while not self._stop and self.alive():
+                for spec, process in self.processes:
+                    if process.poll() is not None and process.pid not in reported:
+                        reported.add(process.pid)
+                        self._say(f'{spec.label} exited with {process.returncode}')
+                time.sleep(0.05)
+        finally:
+            self.shutdown()
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+        return max((p.returncode for _, p in self.processes if p.returncode > 0), default=0)
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.shutdown()
+
+
+def launch(specs, env=None, grace_s=5.0):
+    """Start ``specs``, wait for Ctrl-C/SIGTERM or for all to exit, stop; return the exit code."""
+    return Launcher(specs, env=env, grace_s=grace_s).start().wait()
+
+
+def _child_main(argv):
+    """``python -m katana_sm.ros.launcher MODULE [args...]``: run ``MODULE.main(args)``."""
+    if not argv:
+        print('usage: python -m katana_sm.ros.launcher MODULE [--ros-args ...]',
+              file=sys.stderr)
+        return 2
+    module = importlib.import_module(argv[0])
+    return module.main(argv)
+
+
+if __name__ == '__main__':
+    sys.exit(_child_main(sys.argv[1:]))

@@ -1,0 +1,211 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Parameters: ROS 2 params files, typed declarations, and the core's config dataclasses.
+
+The same code serves both backends, so a YAML file in ``config/`` means the same thing
+on rclpy and on DDS. A params file maps node names to ``ros__parameters``::
+
+    /dsm/dsm_controller:        # fully qualified; '/**' and '/*' wildcards allowed;
+      ros__parameters:          # a bare 'dsm_controller' means '/dsm_controller'
+        dsm:
+          vigilance: 0.05       # nested keys are the dotted name 'dsm.vigilance'
+
+Entries apply in file order, files in command-line order, then ``-p`` items; the last
+one wins. A declared parameter's type is its default's: bool, int, float (an integer is
+accepted), str, or a list of one of those. Unknown names and values of the wrong type
+raise :class:`~katana_sm.core.config.ConfigError` naming the key.
+"""
+
+import re
+
+from katana_sm.core.config import as_dict, ConfigError, flat_names, override
+
+import yaml
+
+_SCALARS = (bool, int, float, str)
+
+
+def _node_pattern(key):
+    """Return a regex for a params-file node key (``/**``, ``/*`` wildcards, as rcl)."""
+    key = key if key.startswith('/') else '/' + key
+    parts = []
+    for token in key[1:].split('/'):
+        if token == '**':
+            parts.append('(?:/[^/]+)*')
+        elif token == '*':
+            parts.append('/[^/]+')
+        else:
+            parts.append(re.escape('/' + token).replace(r'\*', '[^/]*'))
+    return re.compile(''.join(parts) + '$')
+
+
+def _flatten(values, prefix, out, where):
+    for name, value in values.items():
+        key = f'{prefix}{name}'
+        if isinstance(value, dict):
+            _flatten(value, key + '.', out, where)
+        else:
+            out[key] = value
+
+
+def load_params_file(path, fully_qualified_name):
+    """
+    Return ``{dotted_name: value}`` for one node from a ROS 2 params file.
+
+    :param path: the YAML file.
+    :param fully_qualified_name: the node, e.g. ``/dsm/dsm_controller``.
+    :raises ConfigError: for a file that is missing or not in the params-file format.
+    """
+    try:
+        with open(path, encoding='utf-8') as stream:
+            document = yaml.safe_load(stream)
+    except OSError as err:
+        raise ConfigError(str(path), f'cannot read params file: {err.strerror}') from None
+    except yaml.YAMLError as err:
+        raise ConfigError(str(path), f'not valid YAML: {err}') from None
+    if document is None:
+        return {}
+    if not isinstance(document, dict):
+        raise ConfigError(str(path), 'a params file maps node names to ros__parameters')
+    out = {}
+    for node_key, entry in document.items():
+        if not isinstance(entry, dict) or set(entry) != {'ros__parameters'}:
+            raise ConfigError(f'{path}: {node_key}',
+                              "expected exactly one key, 'ros__parameters'")
+        if not _node_pattern(str(node_key)).match(fully_qualified_name):
+            continue
+        values = entry['ros__parameters'] or {}
+        if not isinstance(values, dict):
+            raise ConfigError(f'{path}: {node_key}', 'ros__parameters must be a mapping')
+        _flatten(values, '', out, path)
+    return out
+
+
+def collect_overrides(ros_args, fully_qualified_name, node_name):
+    """Return the parameter overrides for a node from parsed ``--ros-args``."""
+    out = {}
+    for path in ros_args.params_files:
+        out.update(load_params_file(path, fully_qualified_name))
+    for node, name, value in ros_args.params:
+        if node is None or node in (node_name, fully_qualified_name):
+            out[name] = value
+    return out
+
+
+def _kind_name(kind):
+    return {bool: 'a bool', int: 'an integer', float: 'a float', str: 'a string'}[kind]
+
+
+def _check_scalar(key, value, kind):
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if kind is int and isinstance(value, bool):
+        raise ConfigError(key, f'expected an integer, got {value!r}')
+    if not isinstance(value, kind):
+        raise ConfigError(key, f'expected {_kind_name(kind)}, got {value!r}')
+    return value
+
+
+def check_value(key, value, default):
+    """
+    Return ``value`` checked against the type of ``default``.
+
+    :raises ConfigError: naming ``key`` when the types differ.
+    """
+    if isinstance(default, (list, tuple)):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(key, f'expected a list, got {value!r}')
+        kinds = {type(v) for v in default}
+        if len(kinds) > 1:
+            raise ConfigError(key, f'default {default!r} mixes types')
+        if not kinds:
+            kinds = {type(v) for v in value}
+            if len(kinds) > 1 or not kinds <= set(_SCALARS):
+                raise ConfigError(key, f'expected a list of one scalar type, got {value!r}')
+        (kind,) = kinds or {str}
+        return [_check_scalar(key, v, kind) for v in value]
+    if default is None or not isinstance(default, _SCALARS):
+        raise ConfigError(key, f'cannot declare a parameter with default {default!r}: '
+                          'give a bool, int, float, str or a list of one of those')
+    return _check_scalar(key, value, type(default))
+
+
+def default_value(key, default):
+    """Return ``default`` as a parameter value (tuples become lists), checking its type."""
+    if isinstance(default, tuple):
+        default = list(default)
+    return check_value(key, default, default)
+
+
+class ParameterTable:
+    """
+    The declared parameters of one node and the overrides it was started with.
+
+    :param overrides: ``{name: value}`` from params files and ``-p``.
+    :param ignored: names never reported as unknown (the middleware's own parameters).
+    """
+
+    def __init__(self, overrides, ignored=()):
+        self.overrides = dict(overrides)
+        self.ignored = frozenset(ignored)
+        self.values = {}
+
+    def declare(self, name, default):
+        """Declare ``name`` with ``default``; return its value (override or default)."""
+        if name in self.values:
+            raise ConfigError(name, 'declared twice')
+        value = default_value(name, default)
+        if name in self.overrides:
+            value = check_value(name, self.overrides[name], value)
+        self.values[name] = value
+        return value
+
+    def unknown(self):
+        """Return the override names that no declaration claimed, sorted."""
+        return sorted(set(self.overrides) - set(self.values) - self.ignored)
+
+    def check_unknown(self):
+        """Raise :class:`ConfigError` for the first override that was never declared."""
+        unknown = self.unknown()
+        if unknown:
+            known = ', '.join(sorted(self.values)) or 'none'
+            raise ConfigError(unknown[0], f'unknown parameter (declared: {known})')
+
+
+def flat_defaults(config, prefix=''):
+    """Return ``{prefix + dotted_name: default}`` for a (nested) config dataclass."""
+    values = as_dict(config)
+    out = {}
+    for name in flat_names(config):
+        value = values
+        for part in name.split('.'):
+            value = value[part]
+        out[prefix + name] = value
+    return out
+
+
+def apply_values(config, values, prefix=''):
+    """
+    Return ``config`` with ``values`` (keys with ``prefix``) applied and validated.
+
+    :raises ConfigError: naming the full key for a value the dataclass rejects.
+    """
+    stripped = {name[len(prefix):]: value for name, value in values.items()
+                if name.startswith(prefix)}
+    try:
+        return override(config, stripped)
+    except ConfigError as err:
+        raise ConfigError(prefix + err.key, err.message) from None

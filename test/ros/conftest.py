@@ -1,0 +1,66 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Every DDS test runs on loopback, on a domain id of its own.
+
+The domain id comes from the pid (100..232, clear of the default 0 and of ROS's
+usual small ids) so parallel test runs do not see each other. ``KATANA_SM_DDS_RANGE``
+is removed and ``CYCLONEDDS_URI`` set to the loopback XML, so even a raw Cyclone
+participant (and every child process, which inherits the environment) stays on ``lo``.
+"""
+
+import os
+import sys
+
+from katana_sm.ros import dds_config
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+FAKE_RCLPY = os.path.join(ROOT, 'test', 'fake_rclpy')
+TEST_DOMAIN_ID = 100 + os.getpid() % (dds_config.MAX_DOMAIN_ID - 100 + 1)
+
+
+def child_env(backend=None, fake_rclpy=False, **extra):
+    """Environment for a child process: this domain, loopback, our paths on PYTHONPATH."""
+    env = dict(os.environ)
+    paths = [ROOT, HERE] + ([FAKE_RCLPY] if fake_rclpy else [])
+    env['PYTHONPATH'] = os.pathsep.join(paths)
+    env.pop('KATANA_SM_BACKEND', None)
+    if backend:
+        env['KATANA_SM_BACKEND'] = backend
+    env.update({k: str(v) for k, v in extra.items()})
+    return env
+
+
+@pytest.fixture(scope='session', autouse=True)
+def loopback_test_domain():
+    """Pin ROS_DOMAIN_ID and the loopback configuration for the whole run."""
+    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', dds_config.RANGE_ENV,
+                                            'CYCLONEDDS_URI')}
+    os.environ['ROS_DOMAIN_ID'] = str(TEST_DOMAIN_ID)
+    os.environ.pop(dds_config.RANGE_ENV, None)
+    os.environ['CYCLONEDDS_URI'] = dds_config.LOCALHOST_XML
+    yield TEST_DOMAIN_ID
+    for key, value in saved.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+
+
+@pytest.fixture
+def python():
+    return sys.executable

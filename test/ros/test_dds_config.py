@@ -1,0 +1,69 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The DDS configuration keeps traffic on loopback unless the user opts in."""
+
+import os
+import xml.etree.ElementTree as ElementTree
+
+from conftest import TEST_DOMAIN_ID
+from katana_sm.ros import dds_config
+import pytest
+
+NS = {'c': 'https://cdds.io/config'}
+
+
+def parsed(xml):
+    return ElementTree.fromstring(xml)
+
+
+def test_default_configuration_selects_lo_without_multicast_and_peers_localhost():
+    root = parsed(dds_config.config_xml({}))
+    interfaces = root.findall('.//c:General/c:Interfaces/c:NetworkInterface', NS)
+    assert [i.get('name') for i in interfaces] == ['lo']
+    assert root.findtext('.//c:General/c:AllowMulticast', namespaces=NS) == 'false'
+    peers = root.findall('.//c:Discovery/c:Peers/c:Peer', NS)
+    assert [p.get('address') for p in peers] == ['localhost']
+    assert root.findtext('.//c:Discovery/c:ParticipantIndex', namespaces=NS) == 'auto'
+
+
+def test_a_stray_cyclonedds_uri_cannot_open_the_network_without_the_opt_in():
+    env = {'CYCLONEDDS_URI': '<CycloneDDS><Domain><General><AllowMulticast>true'
+                             '</AllowMulticast></General></Domain></CycloneDDS>'}
+    assert dds_config.config_xml(env) == dds_config.LOCALHOST_XML
+
+
+def test_subnet_is_an_explicit_opt_in_that_uses_cyclonedds_uri():
+    assert dds_config.config_xml({dds_config.RANGE_ENV: 'subnet'}) is None
+    assert dds_config.config_xml({dds_config.RANGE_ENV: 'SUBNET',
+                                  'CYCLONEDDS_URI': 'file:///x.xml'}) == 'file:///x.xml'
+
+
+def test_a_bad_range_value_is_an_error_naming_the_variable():
+    with pytest.raises(dds_config.DdsConfigError, match=dds_config.RANGE_ENV):
+        dds_config.discovery_range({dds_config.RANGE_ENV: 'everywhere'})
+
+
+def test_ros_domain_id_is_honoured_and_checked():
+    assert dds_config.domain_id({}) == 0
+    assert dds_config.domain_id({'ROS_DOMAIN_ID': ' 42 '}) == 42
+    for bad in ('233', '-1', 'x'):
+        with pytest.raises(dds_config.DdsConfigError, match='ROS_DOMAIN_ID'):
+            dds_config.domain_id({'ROS_DOMAIN_ID': bad})
+
+
+def test_this_test_run_uses_its_own_domain_and_loopback(loopback_test_domain):
+    assert 100 <= loopback_test_domain <= dds_config.MAX_DOMAIN_ID
+    assert os.environ['ROS_DOMAIN_ID'] == str(TEST_DOMAIN_ID)
+    assert dds_config.discovery_range() == 'localhost'
