@@ -142,3 +142,18 @@ def test_bad_commands_are_rejected_naming_the_argument(world):
 def test_reset_clamps_a_posture_outside_the_limits(world):
     world.reset([5.0, -1.0, 0.0, 3.0])
     assert np.allclose(world.joint_positions(), [UPPER[0], LOWER[1], 0.0, UPPER[3]])
+
+
+def test_a_tool_added_mid_run_moves_the_tcp_and_keeps_the_posture(world):
+    q = [0.4, 0.7, -0.3, 0.5]
+    world.reset(q)
+    world.set_tool(0.15)
+    assert np.allclose(world.joint_positions(), q, atol=1e-12)
+    assert np.linalg.norm(world.tcp_position() - closed_form_tcp(q, 0.15)) < 1e-4
+    world.set_joint_velocities([0.2, 0.0, 0.0, 0.0])
+    world.advance(0.5)
+    assert world.joint_positions()[0] == pytest.approx(0.5, abs=2e-3)
+    world.set_tool(0.0)
+    assert np.linalg.norm(world.tcp_position() - closed_form_tcp(world.joint_positions())) < 1e-4
+    with pytest.raises(ValueError, match='tool_length'):
+        world.set_tool(-1.0)

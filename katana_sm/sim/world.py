@@ -22,8 +22,9 @@ from katana_sm.sim.camera import depth_from_buffer, Intrinsics, look_at, opengl_
 from katana_sm.sim.camera import opengl_view
 import numpy as np
 
-DEFAULT_CAMERA_EYE = (0.95, -0.65, 0.7)
-DEFAULT_CAMERA_TARGET = (0.05, 0.0, 0.3)
+# The default view holds the whole workspace, with the tool, in a 60 degree field.
+DEFAULT_CAMERA_EYE = (1.2, -0.8, 0.9)
+DEFAULT_CAMERA_TARGET = (0.0, 0.0, 0.3)
 
 
 def _import_pybullet():
@@ -133,34 +134,14 @@ class PybulletKatana:
         c.setTimeStep(self.time_step)
         c.setPhysicsEngineParameter(numSolverIterations=int(solver_iterations),
                                     deterministicOverlappingPairs=1)
-        self._load(floor_collision, ball_rgba, marker_rgba)
+        self._marker_rgba = tuple(marker_rgba)
+        self._load(floor_collision, ball_rgba)
         self._command = np.zeros(4)
         self._sent = np.zeros(4)
         self.reset()
 
-    def _load(self, floor_collision, ball_rgba, marker_rgba):
+    def _load(self, floor_collision, ball_rgba):
         c, pb = self.client, self._pb
-        with tempfile.TemporaryDirectory(prefix='katana_sm_urdf_') as directory:
-            # Spheres are drawn as fine meshes: TinyRenderer's own are too coarse.
-            sphere = os.path.join(directory, 'sphere.obj')
-            with open(sphere, 'w', encoding='utf-8') as stream:
-                stream.write(description.icosphere_obj())
-            path = os.path.join(directory, 'katana.urdf')
-            with open(path, 'w', encoding='utf-8') as stream:
-                stream.write(description.katana_urdf(self.tool_length, self.marker_radius,
-                                                     marker_rgba, sphere_mesh=sphere))
-            self.arm = c.loadURDF(path, useFixedBase=True,
-                                  flags=pb.URDF_USE_INERTIA_FROM_FILE)
-            ball_visual = c.createVisualShape(pb.GEOM_MESH, fileName=sphere,
-                                              meshScale=[self.ball_radius] * 3,
-                                              rgbaColor=ball_rgba)
-        names = {}
-        for index in range(c.getNumJoints(self.arm)):
-            info = c.getJointInfo(self.arm, index)
-            names[info[1].decode()] = index
-            names[info[12].decode()] = index
-        self.joint_indices = [names[n] for n in description.JOINT_NAMES]
-        self.marker_link = names[description.MARKER_LINK]
         # Floor: a large thin grey slab whose top face is z = 0.
         half = (3.0, 3.0, 0.005)
         visual = c.createVisualShape(pb.GEOM_BOX, halfExtents=half,
@@ -168,7 +149,50 @@ class PybulletKatana:
         collision = c.createCollisionShape(pb.GEOM_BOX, halfExtents=half) \
             if floor_collision else -1
         self.floor = c.createMultiBody(0.0, collision, visual, basePosition=(0, 0, -half[2]))
+        with tempfile.TemporaryDirectory(prefix='katana_sm_mesh_') as directory:
+            # Spheres are drawn as fine meshes: TinyRenderer's own are too coarse.
+            sphere = os.path.join(directory, 'sphere.obj')
+            with open(sphere, 'w', encoding='utf-8') as stream:
+                stream.write(description.icosphere_obj())
+            ball_visual = c.createVisualShape(pb.GEOM_MESH, fileName=sphere,
+                                              meshScale=[self.ball_radius] * 3,
+                                              rgbaColor=ball_rgba)
         self.ball = c.createMultiBody(0.0, -1, ball_visual, basePosition=(0.4, 0.0, 0.3))
+        self._load_arm()
+
+    def _load_arm(self):
+        c, pb = self.client, self._pb
+        with tempfile.TemporaryDirectory(prefix='katana_sm_urdf_') as directory:
+            sphere = os.path.join(directory, 'sphere.obj')
+            with open(sphere, 'w', encoding='utf-8') as stream:
+                stream.write(description.icosphere_obj())
+            path = os.path.join(directory, 'katana.urdf')
+            with open(path, 'w', encoding='utf-8') as stream:
+                stream.write(description.katana_urdf(self.tool_length, self.marker_radius,
+                                                     self._marker_rgba, sphere_mesh=sphere))
+            self.arm = c.loadURDF(path, useFixedBase=True,
+                                  flags=pb.URDF_USE_INERTIA_FROM_FILE)
+        names = {}
+        for index in range(c.getNumJoints(self.arm)):
+            info = c.getJointInfo(self.arm, index)
+            names[info[1].decode()] = index
+            names[info[12].decode()] = index
+        self.joint_indices = [names[n] for n in description.JOINT_NAMES]
+        self.marker_link = names[description.MARKER_LINK]
+
+    def set_tool(self, tool_length):
+        """
+        Give the arm a tool of ``tool_length`` (m; 0 takes it away), keeping its posture.
+
+        The arm is reloaded with the longer last segment: the TCP and its marker
+        move to the tool's end. The velocity command is cleared.
+        """
+        tool = float(description.wrist_to_tcp_m(tool_length) - description.WRIST_TO_TCP_M)
+        q = self.joint_positions()
+        self.client.removeBody(self.arm)
+        self.tool_length = tool
+        self._load_arm()
+        self.reset(q)
 
     # ---- the arm -------------------------------------------------------------------------
 

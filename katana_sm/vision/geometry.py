@@ -1,0 +1,215 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Pinhole geometry for the tracker, in numpy: back-projection, sphere fitting, poses.
+
+Pixel coordinates follow ``sensor_msgs/CameraInfo``: integer values are pixel
+centres and ``K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``; the optical frame
+has z forward, x right, y down.
+"""
+
+import math
+
+import numpy as np
+
+
+def check_camera_matrix(K):
+    """Return ``K`` as a (3, 3) float array, or raise naming what is wrong."""
+    K = np.asarray(K, dtype=float)
+    if K.shape == (9,):
+        K = K.reshape(3, 3)
+    if K.shape != (3, 3):
+        raise ValueError(f'camera matrix K must be 3x3 (or 9 values), got shape {K.shape}')
+    if not (K[0, 0] > 0 and K[1, 1] > 0 and np.all(np.isfinite(K))):
+        raise ValueError(f'camera matrix K needs positive focal lengths, got {K.tolist()}')
+    return K
+
+
+def check_pose(pose, name='camera pose'):
+    """Return ``pose`` as a (4, 4) rigid transform, or raise naming what is wrong."""
+    pose = np.asarray(pose, dtype=float)
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise ValueError(f'{name} must be a finite 4x4 matrix, got shape {pose.shape}')
+    rotation = pose[:3, :3]
+    if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6) \
+            or not np.isclose(np.linalg.det(rotation), 1.0, atol=1e-6):
+        raise ValueError(f'{name} rotation is not orthonormal')
+    return pose
+
+
+def pose_from_position_quaternion(position, quaternion):
+    """
+    Return the 4x4 transform of a position (3,) and a unit quaternion (x, y, z, w).
+
+    This is how a ``geometry_msgs/Pose`` or a TF transform gives the camera
+    optical frame in the arm's base frame.
+    """
+    x, y, z, w = np.asarray(quaternion, dtype=float)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if not norm > 1e-9:
+        raise ValueError('quaternion must not be zero')
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    pose = np.eye(4)
+    pose[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                    [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                    [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    pose[:3, 3] = np.asarray(position, dtype=float)
+    return pose
+
+
+def quaternion_from_rotation(rotation):
+    """Return the unit quaternion (x, y, z, w) of a 3x3 rotation matrix."""
+    m = np.asarray(rotation, dtype=float)
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if trace > 0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        q = ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4)
+    else:
+        i = int(np.argmax(np.diag(m)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(max(1e-12, 1.0 + m[i, i] - m[j, j] - m[k, k]))
+        q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
+        q[i] = s / 4
+        q[j] = (m[j, i] + m[i, j]) / s
+        q[k] = (m[k, i] + m[i, k]) / s
+    q = np.asarray(q)
+    return q / np.linalg.norm(q)
+
+
+def project(K, points):
+    """Return the pixel coordinates (n, 2) of optical-frame points (n, 3)."""
+    points = np.atleast_2d(points)
+    uvw = points @ np.asarray(K, dtype=float).T
+    return uvw[:, :2] / uvw[:, 2:3]
+
+
+def back_project(K, u, v, depth):
+    """
+    Return the optical-frame points (n, 3) of pixels ``(u, v)`` at ``depth`` (m along z).
+
+    :param K: (3, 3) camera matrix.
+    :param u: column coordinates (n,).
+    :param v: row coordinates (n,).
+    :param depth: depth along the optical axis (n,).
+    """
+    depth = np.asarray(depth, dtype=float)
+    x = (np.asarray(u, dtype=float) - K[0, 2]) * depth / K[0, 0]
+    y = (np.asarray(v, dtype=float) - K[1, 2]) * depth / K[1, 1]
+    return np.stack([x, y, depth], axis=-1)
+
+
+def sphere_silhouette_area_px(K, centre, radius):
+    """
+    Return the area (pixels) of the image of a sphere of ``radius`` at ``centre``.
+
+    The silhouette of a sphere seen at distance ``D`` is a cone of half-angle
+    ``beta = asin(R / D)``; cut by the image plane at angle ``alpha`` from the
+    optical axis it is an ellipse of area
+    ``pi sin^2(beta) cos(beta) / (cos^2(alpha) - sin^2(beta))^(3/2)`` (in units
+    of the normalised image plane), times ``fx fy`` in pixels.
+
+    :param K: (3, 3) camera matrix.
+    :param centre: optical-frame centre (3,), metres.
+    :param radius: sphere radius (m).
+    :return: the area, or ``nan`` if the camera is inside the sphere or the
+        silhouette is not a bounded ellipse.
+    """
+    centre = np.asarray(centre, dtype=float)
+    distance = float(np.linalg.norm(centre))
+    if distance <= radius:
+        return math.nan
+    sin_b = radius / distance
+    cos_b = math.sqrt(1.0 - sin_b * sin_b)
+    cos_a = centre[2] / distance
+    denominator = cos_a * cos_a - sin_b * sin_b
+    if denominator <= 0:
+        return math.nan
+    return K[0, 0] * K[1, 1] * math.pi * sin_b * sin_b * cos_b / denominator ** 1.5
+
+
+def fit_sphere_known_radius(points, radius, start=None, iterations=4, outlier_m=None):
+    """
+    Least-squares centre of a sphere of known ``radius`` through surface ``points``.
+
+    Gauss-Newton on ``sum (|p_i - c| - R)^2``. A camera sees only the near cap
+    of the sphere; the known radius is what fixes the depth of the centre.
+    The default start uses that pixels sample the visible cap uniformly in
+    image area, so their mean lies ``2 R / 3`` in front of the centre (the
+    coordinate-wise median replaces the mean when outliers are expected).
+
+    :param points: (n, 3) surface points in a frame whose origin is the
+        camera's centre (the optical frame).
+    :param radius: the sphere's radius (m).
+    :param start: initial centre (3,); default from the points' mean as above.
+    :param iterations: at most this many Gauss-Newton steps (it stops when a
+        step is below 1e-7 m).
+    :param outlier_m: before each of the first two steps, drop points whose
+        residual exceeds this (m), e.g. depth from the background at the blob's
+        rim; ``None`` keeps all.
+    :return: ``(centre (3,), rms residual (m), points used)``.
+    """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 3:
+        raise ValueError(f'need at least 3 points of shape (n, 3), got {points.shape}')
+    if start is None:
+        mean = points.mean(axis=0) if outlier_m is None else np.median(points, axis=0)
+        start = mean * (1.0 + 2.0 * radius / (3.0 * math.sqrt(float(mean @ mean))))
+    cx, cy, cz = (float(c) for c in start)
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    residual = None
+    for iteration in range(iterations + 1):
+        dx, dy, dz = x - cx, y - cy, z - cz
+        distance = np.sqrt(dx * dx + dy * dy + dz * dz)
+        np.maximum(distance, 1e-12, out=distance)
+        residual = distance - radius
+        if outlier_m is not None and iteration < 2:
+            keep = np.abs(residual) <= outlier_m
+            if 3 <= keep.sum() < len(keep):
+                x, y, z = x[keep], y[keep], z[keep]
+                dx, dy, dz, distance, residual = (dx[keep], dy[keep], dz[keep],
+                                                  distance[keep], residual[keep])
+        if iteration == iterations:
+            break
+        # Jacobian rows are -(p - c) / |p - c|: unit vectors u; solve (U^T U) s = U^T r.
+        ux, uy, uz = dx / distance, dy / distance, dz / distance
+        a = ((ux @ ux, ux @ uy, ux @ uz), (0.0, uy @ uy, uy @ uz), (0.0, 0.0, uz @ uz))
+        b = (ux @ residual, uy @ residual, uz @ residual)
+        sx, sy, sz = _solve_symmetric3(a, b)
+        cx, cy, cz = cx + sx, cy + sy, cz + sz
+        if sx * sx + sy * sy + sz * sz < 1e-14:
+            dx, dy, dz = x - cx, y - cy, z - cz
+            residual = np.sqrt(dx * dx + dy * dy + dz * dz) - radius
+            break
+    rms = float(math.sqrt(float(residual @ residual) / len(residual)))
+    return np.array([cx, cy, cz]), rms, len(residual)
+
+
+def _solve_symmetric3(a, b):
+    """Solve a 3x3 symmetric system (upper triangle of ``a`` given) by Cramer's rule."""
+    a00, a01, a02 = a[0]
+    a11, a12 = a[1][1], a[1][2]
+    a22 = a[2][2]
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    if abs(det) < 1e-300:
+        return 0.0, 0.0, 0.0
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    b0, b1, b2 = b
+    return ((c00 * b0 + c01 * b1 + c02 * b2) / det, (c01 * b0 + c11 * b1 + c12 * b2) / det,
+            (c02 * b0 + c12 * b1 + c22 * b2) / det)
