@@ -16,6 +16,7 @@
 
 import math
 
+from katana_sm.vision.tracker import _import_cv2
 import numpy as np
 
 _OK_RGB = (0, 150, 0)
@@ -38,7 +39,7 @@ def draw_detections(image, detections, encoding='rgb8', scale=1):
     :param scale: integer upscaling of the frame before drawing, for legibility.
     :return: the annotated image, (H * scale, W * scale, 3) uint8.
     """
-    import cv2
+    cv2 = _import_cv2()
     scale = int(scale)
     if scale < 1:
         raise ValueError(f'scale must be a positive integer, got {scale!r}')
@@ -117,7 +118,7 @@ def save_detection_figure(path, seed=0, width=320, height=240, scale=2, want='se
     """
     if want not in ('seen', 'rejected'):
         raise ValueError(f"want must be 'seen' or 'rejected', got {want!r}")
-    import cv2
+    cv2 = _import_cv2()
     from katana_sm.sim.camera import Intrinsics
     from katana_sm.sim.world import PybulletKatana
     from katana_sm.vision.evaluation import random_reachable_posture, tracker_for

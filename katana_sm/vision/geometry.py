@@ -154,7 +154,7 @@ def fit_sphere_known_radius(points, radius, start=None, iterations=4, outlier_m=
     :param radius: the sphere's radius (m).
     :param start: initial centre (3,); default from the points' mean as above.
     :param iterations: at most this many Gauss-Newton steps (it stops when a
-        step is below 1e-7 m).
+        step is below 1e-6 m).
     :param outlier_m: before each of the first two steps, drop points whose
         residual exceeds this (m), e.g. depth from the background at the blob's
         rim; ``None`` keeps all.
@@ -166,50 +166,43 @@ def fit_sphere_known_radius(points, radius, start=None, iterations=4, outlier_m=
     if start is None:
         mean = points.mean(axis=0) if outlier_m is None else np.median(points, axis=0)
         start = mean * (1.0 + 2.0 * radius / (3.0 * math.sqrt(float(mean @ mean))))
-    cx, cy, cz = (float(c) for c in start)
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    residual = None
+    centre = np.array(start, dtype=float)
     for iteration in range(iterations + 1):
-        dx, dy, dz = x - cx, y - cy, z - cz
-        distance = np.sqrt(dx * dx + dy * dy + dz * dz)
+        offset = points - centre
+        distance = np.sqrt(np.einsum('ij,ij->i', offset, offset))
         np.maximum(distance, 1e-12, out=distance)
         residual = distance - radius
         if outlier_m is not None and iteration < 2:
             keep = np.abs(residual) <= outlier_m
-            if 3 <= keep.sum() < len(keep):
-                x, y, z = x[keep], y[keep], z[keep]
-                dx, dy, dz, distance, residual = (dx[keep], dy[keep], dz[keep],
-                                                  distance[keep], residual[keep])
+            if 3 <= np.count_nonzero(keep) < len(keep):
+                points, offset, distance, residual = (points[keep], offset[keep],
+                                                      distance[keep], residual[keep])
         if iteration == iterations:
             break
-        # Jacobian rows are -(p - c) / |p - c|: unit vectors u; solve (U^T U) s = U^T r.
-        ux, uy, uz = dx / distance, dy / distance, dz / distance
-        a = ((ux @ ux, ux @ uy, ux @ uz), (0.0, uy @ uy, uy @ uz), (0.0, 0.0, uz @ uz))
-        b = (ux @ residual, uy @ residual, uz @ residual)
-        sx, sy, sz = _solve_symmetric3(a, b)
-        cx, cy, cz = cx + sx, cy + sy, cz + sz
-        if sx * sx + sy * sy + sz * sz < 1e-14:
-            dx, dy, dz = x - cx, y - cy, z - cz
-            residual = np.sqrt(dx * dx + dy * dy + dz * dz) - radius
+        # Jacobian rows are -(p - c) / |p - c| = -u: solve (U^T U) s = U^T r.
+        unit = offset / distance[:, None]
+        step = _solve_symmetric3(unit.T @ unit, unit.T @ residual)
+        centre += step
+        if step @ step < 1e-12:  # converged to 1 micrometre
+            offset = points - centre
+            residual = np.sqrt(np.einsum('ij,ij->i', offset, offset)) - radius
             break
-    rms = float(math.sqrt(float(residual @ residual) / len(residual)))
-    return np.array([cx, cy, cz]), rms, len(residual)
+    rms = math.sqrt(float(residual @ residual) / len(residual))
+    return centre, rms, len(residual)
 
 
 def _solve_symmetric3(a, b):
-    """Solve a 3x3 symmetric system (upper triangle of ``a`` given) by Cramer's rule."""
-    a00, a01, a02 = a[0]
-    a11, a12 = a[1][1], a[1][2]
-    a22 = a[2][2]
+    """Solve the 3x3 symmetric system ``a s = b`` by Cramer's rule (0 if singular)."""
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = a.tolist()
+    b0, b1, b2 = b.tolist()
     c00 = a11 * a22 - a12 * a12
     c01 = a02 * a12 - a01 * a22
     c02 = a01 * a12 - a02 * a11
     det = a00 * c00 + a01 * c01 + a02 * c02
     if abs(det) < 1e-300:
-        return 0.0, 0.0, 0.0
+        return np.zeros(3)
     c11 = a00 * a22 - a02 * a02
     c12 = a01 * a02 - a00 * a12
     c22 = a00 * a11 - a01 * a01
-    b0, b1, b2 = b
-    return ((c00 * b0 + c01 * b1 + c02 * b2) / det, (c01 * b0 + c11 * b1 + c12 * b2) / det,
-            (c02 * b0 + c12 * b1 + c22 * b2) / det)
+    return np.array([c00 * b0 + c01 * b1 + c02 * b2, c01 * b0 + c11 * b1 + c12 * b2,
+                     c02 * b0 + c12 * b1 + c22 * b2]) / det
