@@ -72,3 +72,14 @@ def test_bad_controller_parameters_name_the_key():
         ControllerConfig(interface='torque')
     with pytest.raises(ConfigError, match="'phase'"):
         core()[1].set_phase('sleep')
+
+
+def test_taking_the_tool_breaks_the_stream_but_an_evaluation_does_not():
+    body, ctl = core()
+    ctl.set_phase('babble')
+    ctl.step([0.2], body.forward([0.2]), babble=[1.0])
+    ctl.set_phase('reach')
+    ctl.set_phase('babble')
+    assert ctl.model._prev is not None
+    ctl.set_phase('tool')
+    assert ctl.model._prev is None and ctl.tool_on

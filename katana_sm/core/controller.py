@@ -17,8 +17,10 @@ What a controller node does each cycle, without any middleware.
 
 In the ``babble`` phase (and ``tool``, babbling with the tool on) the controller
 forwards the babbling command and its model learns from it; in ``reach`` it
-sends the model's own command with learning off. A phase change breaks the
-sample stream, so the model's transient state is reset. The command, in joint
+sends the model's own command with learning off. Entering ``reach`` starts a
+trial (RL forgets its within-trial weights); the babbling stream resumes after
+it, since the arm is put back where babbling left it. The first ``tool`` breaks
+the stream (the hand jumps by the tool's length), so the model is reset then. The command, in joint
 steps, becomes what the arm's interface takes: velocities (rad/s) for a
 forward velocity controller, positions (rad) for a position controller, or a
 one-point trajectory for a joint trajectory controller.
@@ -71,14 +73,19 @@ class ControllerCore:
         self.model = model
         self.config = config if config is not None else ControllerConfig()
         self.phase = None
+        self.tool_on = False
         self.steps = {'babble': 0, 'reach': 0, 'tool': 0}
 
     def set_phase(self, phase):
-        """Enter ``phase``; a change resets the model's transient state."""
+        """Enter ``phase``; entering ``reach`` starts a trial."""
         check_choice('phase', phase, PHASES)
-        if phase != self.phase:
+        if phase == 'reach' and self.phase != 'reach':
+            self.model.start_trial()
+        if phase == 'tool' and not self.tool_on:
+            # The hand jumps when the tool is taken: the sample stream is broken.
+            self.tool_on = True
             self.model.reset()
-            self.phase = phase
+        self.phase = phase
 
     def step(self, theta, x_hand, x_target=None, babble=None):
         """

@@ -28,6 +28,8 @@ positions ``x_hand``, ``x_target`` (m, shape ``(m,)``).
   (no learning from babbling, although RL adapts within a trial).
 - ``reset()``: forget the transient state (previous sample, within-trial
   adaptation) but keep what was learned; call it when the stream is broken.
+- ``start_trial()``: begin a reaching trial (RL forgets its within-trial
+  weights; the others change nothing).
 - ``n_neurons``, ``state_dict()`` / ``from_state_dict()`` for checkpoints.
 """
 
@@ -70,6 +72,14 @@ class Model:
 
     def reset(self):
         """Forget transient state; learned state is kept."""
+
+    def start_trial(self):
+        """
+        Begin a reaching trial.
+
+        Models that adapt within a trial (RL) start afresh; the others keep their
+        state, including the babbling stream, which resumes after the trial.
+        """
 
     @property
     def n_neurons(self):

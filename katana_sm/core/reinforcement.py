@@ -83,6 +83,10 @@ class ReinforcementStrategy(Model):
         self._prev_progress = None
         self._prev_command = np.zeros(self.space.n_joints)
 
+    def start_trial(self):
+        """Start a trial afresh: RL adapts within a trial only."""
+        self.reset()
+
     def learn(self, theta, theta_dot, x_hand):
         """Do nothing: RL does not learn from babbling."""
 
