@@ -27,6 +27,7 @@ centre point (TCP) is ``WRIST_TO_TCP_M`` (plus ``tool_length``) past the
 wrist-pitch axis; a coloured sphere, the hand marker, is centred on it.
 """
 
+import functools
 import math
 import os
 import sys
@@ -151,6 +152,7 @@ def wrist_to_tcp_m(tool_length=0.0):
     return WRIST_TO_TCP_M + float(tool_length)
 
 
+@functools.lru_cache(maxsize=4)
 def icosphere_obj(subdivisions=3):
     """
     Return a Wavefront OBJ text of a unit sphere: a subdivided icosahedron.

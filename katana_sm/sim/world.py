@@ -150,10 +150,7 @@ class PybulletKatana:
             if floor_collision else -1
         self.floor = c.createMultiBody(0.0, collision, visual, basePosition=(0, 0, -half[2]))
         with tempfile.TemporaryDirectory(prefix='katana_sm_mesh_') as directory:
-            # Spheres are drawn as fine meshes: TinyRenderer's own are too coarse.
-            sphere = os.path.join(directory, 'sphere.obj')
-            with open(sphere, 'w', encoding='utf-8') as stream:
-                stream.write(description.icosphere_obj())
+            sphere = _write_sphere_mesh(directory)
             ball_visual = c.createVisualShape(pb.GEOM_MESH, fileName=sphere,
                                               meshScale=[self.ball_radius] * 3,
                                               rgbaColor=ball_rgba)
@@ -163,9 +160,7 @@ class PybulletKatana:
     def _load_arm(self):
         c, pb = self.client, self._pb
         with tempfile.TemporaryDirectory(prefix='katana_sm_urdf_') as directory:
-            sphere = os.path.join(directory, 'sphere.obj')
-            with open(sphere, 'w', encoding='utf-8') as stream:
-                stream.write(description.icosphere_obj())
+            sphere = _write_sphere_mesh(directory)
             path = os.path.join(directory, 'katana.urdf')
             with open(path, 'w', encoding='utf-8') as stream:
                 stream.write(description.katana_urdf(self.tool_length, self.marker_radius,
@@ -420,6 +415,18 @@ class PybulletKatana:
             self.close()
         except Exception:  # noqa: B902 (at interpreter shutdown pybullet may be gone)
             pass
+
+
+def _write_sphere_mesh(directory):
+    """
+    Write the unit-sphere mesh into ``directory`` and return its path.
+
+    Spheres are drawn as this fine mesh: TinyRenderer's own are too coarse.
+    """
+    path = os.path.join(directory, 'sphere.obj')
+    with open(path, 'w', encoding='utf-8') as stream:
+        stream.write(description.icosphere_obj())
+    return path
 
 
 def _sphere_pixels(K, centre, radius):
