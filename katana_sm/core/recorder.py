@@ -1,0 +1,111 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Reaching metrics from streams: what the live recorder and the bag analysis share.
+
+Feed it, in any order that respects each stream's own order, the hand position
+of each arm (stamped), the task's events (an evaluation starts, a stop ends at
+a stamp with a target, the evaluation ends) and each model's neuron count; it
+returns one row per evaluation and model: the errors at the stops, their mean,
+median and 90th percentile, and the neurons.
+"""
+
+import numpy as np
+
+
+class StopRecorder:
+    """
+    Pair each stop's target with every arm's hand at the stop's stamp.
+
+    :param arms: arm names (e.g. ``['AS', 'DSM', 'RL']``).
+    :param history: hand samples kept per arm (a stop event may arrive before
+        or after the hand it refers to).
+    """
+
+    def __init__(self, arms, history=4096):
+        self.arms = list(arms)
+        self.history = int(history)
+        self._hands = {a: {} for a in self.arms}
+        self._neurons = dict.fromkeys(self.arms, 0)
+        self._eval = None
+        self._waiting = []
+        self.rows = []
+
+    def hand(self, arm, stamp_ns, xyz):
+        """Record ``arm``'s hand at ``stamp_ns``."""
+        if arm not in self._hands:
+            return
+        hands = self._hands[arm]
+        hands[int(stamp_ns)] = np.asarray(xyz, dtype=float)
+        if len(hands) > self.history:
+            for key in sorted(hands)[:len(hands) - self.history]:
+                del hands[key]
+        self._resolve()
+
+    def neurons(self, arm, count):
+        """Record the latest neuron count reported by ``arm``'s model."""
+        if arm in self._neurons:
+            self._neurons[arm] = int(count)
+
+    def start(self, step, tool, label=''):
+        """Start an evaluation after ``step`` babbling steps (``tool``: with the tool)."""
+        self._eval = {'step': int(step), 'tool': bool(tool), 'label': label,
+                      'errors': {a: [] for a in self.arms},
+                      'neurons': dict(self._neurons), 'stops': 0}
+
+    def stop(self, stamp_ns, target):
+        """End a stop at ``stamp_ns``, the target being at ``target``."""
+        if self._eval is None:
+            return
+        self._eval['stops'] += 1
+        self._waiting.append((int(stamp_ns), np.asarray(target, dtype=float), self._eval))
+        self._resolve()
+
+    def _resolve(self):
+        still = []
+        for stamp, target, ev in self._waiting:
+            pending = [a for a in self.arms if len(ev['errors'][a]) < ev['stops'] and
+                       stamp in self._hands[a]]
+            for arm in pending:
+                ev['errors'][arm].append(float(np.linalg.norm(self._hands[arm][stamp] - target)))
+            if any(stamp not in self._hands[a] for a in self.arms):
+                still.append((stamp, target, ev))
+        self._waiting = still
+
+    def end(self):
+        """
+        End the evaluation; return its rows (one per arm), also kept in :attr:`rows`.
+
+        A stop whose hand never arrived counts as missing (``missing`` in the row).
+        """
+        ev, self._eval = self._eval, None
+        if ev is None:
+            return []
+        self._waiting = [w for w in self._waiting if w[2] is not ev]
+        rows = []
+        for arm in self.arms:
+            errors = np.asarray(ev['errors'][arm])
+            row = {'step': ev['step'], 'tool': ev['tool'], 'model': arm,
+                   'stops': ev['stops'], 'missing': ev['stops'] - len(errors),
+                   'neurons': ev['neurons'].get(arm, 0)}
+            if errors.size:
+                row.update(mean_m=float(errors.mean()), median_m=float(np.median(errors)),
+                           p90_m=float(np.percentile(errors, 90)))
+            else:
+                row.update(mean_m=None, median_m=None, p90_m=None)
+            row['errors_m'] = errors.tolist()
+            rows.append(row)
+        self.rows.extend(rows)
+        return rows

@@ -1,0 +1,84 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The node graphs ``katana-sm launch`` starts on the DDS backend.
+
+``paper``: the paper's set-up, three arms in ``/as``, ``/dsm`` and ``/rl`` with
+their controllers, one ``babbling``, one ``reaching_task`` and one
+``metrics_recorder`` (``launch/paper.launch.py`` is the same graph for
+``ros2 launch``). ``demo``: the same graph with ``config/demo.yaml``'s shortened
+protocol on top.
+"""
+
+import os
+
+from katana_sm.ros.launcher import NodeSpec
+
+#: Arm namespaces and the controller module of each.
+ARMS = (('/as', 'as_controller'), ('/dsm', 'dsm_controller'), ('/rl', 'rl_controller'))
+
+
+def config_dir():
+    """Return the directory of the parameter files (installed share or source tree)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return os.path.join(get_package_share_directory('katana_sm'), 'config')
+    except (ImportError, LookupError, ValueError):
+        here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        return os.path.join(here, 'config')
+
+
+def config_file(name):
+    """Return the path of ``config/<name>.yaml``, checking it exists."""
+    path = os.path.join(config_dir(), name + '.yaml')
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f'no parameter file {path}')
+    return path
+
+
+def paper_graph(params_files=(), csv_path=None, seed=None):
+    """
+    Return the node specs of the paper's graph.
+
+    :param params_files: parameter files applied after ``config/paper.yaml``.
+    :param csv_path: where the recorder writes its rows (default: its parameter).
+    :param seed: seed of babbling, reaching task and RL (default: the files').
+    """
+    files = (config_file('paper'),) + tuple(params_files)
+    seeded = (('seed', seed),) if seed is not None else ()
+    specs = []
+    for namespace, controller in ARMS:
+        specs.append(NodeSpec('katana_sm.nodes.arm_sim', namespace=namespace,
+                              params_files=files))
+        specs.append(NodeSpec('katana_sm.nodes.' + controller, namespace=namespace,
+                              params_files=files,
+                              remaps=(('babble_commands', '/babble_commands'),),
+                              parameters=seeded if controller == 'rl_controller' else ()))
+    specs.append(NodeSpec('katana_sm.nodes.babbling', params_files=files, parameters=seeded))
+    specs.append(NodeSpec('katana_sm.nodes.reaching_task', params_files=files,
+                          parameters=seeded))
+    recorder = (('csv_path', csv_path),) if csv_path else ()
+    specs.append(NodeSpec('katana_sm.nodes.metrics_recorder', params_files=files,
+                          parameters=recorder))
+    return specs
+
+
+def graph(name, params_files=(), csv_path=None, seed=None):
+    """Return the specs of graph ``name`` (``paper`` or ``demo``)."""
+    if name == 'paper':
+        return paper_graph(params_files, csv_path, seed)
+    if name == 'demo':
+        return paper_graph((config_file('demo'),) + tuple(params_files), csv_path, seed)
+    raise ValueError(f"unknown graph {name!r}; known: 'paper', 'demo'")

@@ -1,0 +1,264 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The controller node shared by ``as_controller``, ``dsm_controller`` and ``rl_controller``.
+
+A controller is the single writer of its arm's command topic. It listens to
+``joint_states`` and ``hand_position`` (its arm), ``babble_commands`` (the
+babbling node's command in joint steps), ``/target_position`` and
+``/experiment/phase``; each cycle it runs :class:`katana_sm.core.controller.ControllerCore`
+and writes velocities to ``<velocity_controller>/commands`` (default), positions
+to ``<position_controller>/commands``, or a one-point trajectory to
+``<trajectory_controller>/joint_trajectory``.
+
+A cycle runs when a go signal (a babbling command, or a target when reaching)
+has arrived and the arm's state is newer than at the last cycle; in
+``mode: lockstep`` the hand and the target must carry the joint state's stamp.
+With no fresh joint state the controller sends nothing and waits (a warning says
+so), and it resumes when the arm comes back.
+
+The model's checkpoint (``checkpoint`` parameter) is loaded at start if the file
+exists, and saved every ``checkpoint_period_s`` and at shutdown, atomically.
+"""
+
+import os
+
+from katana_sm.core.checkpoint import load_checkpoint, save_checkpoint
+from katana_sm.core.config import check_choice, check_range
+from katana_sm.core.controller import ControllerConfig, ControllerCore
+from katana_sm.core.katana import JOINT_NAMES, katana_space
+from katana_sm.core.models import build_model
+from katana_sm.experiments.katana import KatanaExperimentConfig
+from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_float_array,
+                                   read_array, read_joint_positions, read_point, stamp_ns)
+from katana_sm.ros.interface import Node
+import numpy as np
+
+#: Config group of each model in parameter names and its default (the harness's).
+_GROUPS = {'AS': ('as', 'as_'), 'DSM': ('dsm', 'dsm'), 'RL': ('rl', 'rl')}
+
+
+class ControllerNode(Node):
+    """
+    A controller node around one model.
+
+    :param model_name: ``AS``, ``DSM`` or ``RL``.
+    :param node_name: default node name.
+    """
+
+    def __init__(self, model_name, node_name):
+        super().__init__(node_name)
+        group, attr = _GROUPS[model_name]
+        defaults = KatanaExperimentConfig()
+        model_config = self.declare_config(getattr(defaults, attr), group + '.')
+        self.control = self.declare_config(ControllerConfig(), 'controller.')
+        p = self.declare_parameters({
+            'seed': 0,
+            'step': defaults.arm.step,
+            'mode': 'realtime',
+            'state_timeout_s': 0.5,
+            'checkpoint': '',
+            'checkpoint_period_s': 60.0,
+            'metrics_period_s': 0.5,
+            'velocity_controller': 'forward_velocity_controller',
+            'position_controller': 'forward_position_controller',
+            'trajectory_controller': 'joint_trajectory_controller',
+        })
+        check_choice('mode', p['mode'], ('lockstep', 'realtime'))
+        check_range('step', p['step'], 0.0, 0.5, low_open=True)
+        check_range('state_timeout_s', p['state_timeout_s'], 0.0, 3600.0, low_open=True)
+        check_range('checkpoint_period_s', p['checkpoint_period_s'], 0.0, 1e6, low_open=True)
+        check_range('metrics_period_s', p['metrics_period_s'], 0.0, 3600.0, low_open=True)
+        self.params = p
+        self.lockstep = p['mode'] == 'lockstep'
+        self.joint_names = list(JOINT_NAMES)
+        space = katana_space(p['step'])
+        self.checkpoint = p['checkpoint']
+        rng = np.random.default_rng(p['seed'])
+        if self.checkpoint and os.path.exists(self.checkpoint):
+            # A corrupt or foreign file stops the node here, naming the file.
+            model = load_checkpoint(self.checkpoint, expected_model=model_name,
+                                    **({'rng': rng} if model_name == 'RL' else {}))
+            self.logger.info(f'{model_name} restored from {self.checkpoint} '
+                             f'({model.n_neurons} neurons)')
+        else:
+            model = build_model(model_name, space, model_config, rng=rng)
+        self.core = ControllerCore(model, self.control)
+
+        self._theta = None      # (positions, stamp_ns, received_s)
+        self._hand = None       # (xyz, stamp_ns)
+        self._babble = None     # pending babbling command
+        self._target = None     # (xyz, stamp_ns, fresh)
+        self._last_cycle_ns = None
+        self._cycles = 0
+
+        iface = self.control.interface
+        if iface == 'velocity':
+            self.command_pub = self.create_publisher('std_msgs/msg/Float64MultiArray',
+                                                     p['velocity_controller'] + '/commands')
+        elif iface == 'position':
+            self.command_pub = self.create_publisher('std_msgs/msg/Float64MultiArray',
+                                                     p['position_controller'] + '/commands')
+        else:
+            self.command_pub = self.create_publisher(
+                'trajectory_msgs/msg/JointTrajectory',
+                p['trajectory_controller'] + '/joint_trajectory')
+        self.metrics_pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray',
+                                                 'metrics')
+        self.create_subscription('sensor_msgs/msg/JointState', 'joint_states',
+                                 self.on_joint_states)
+        self.create_subscription('geometry_msgs/msg/PointStamped', 'hand_position',
+                                 self.on_hand)
+        self.create_subscription('std_msgs/msg/Float64MultiArray', 'babble_commands',
+                                 self.on_babble)
+        self.create_subscription('geometry_msgs/msg/PointStamped', '/target_position',
+                                 self.on_target)
+        self.create_subscription('std_msgs/msg/String', '/experiment/phase', self.on_phase)
+        self.create_timer(p['metrics_period_s'], self.publish_metrics)
+        if self.checkpoint:
+            self.create_timer(p['checkpoint_period_s'], self.save)
+
+    # -- inputs ----------------------------------------------------------------------------
+
+    def _drop(self, what, err):
+        self.logger.warning(f'dropped a malformed {what} message: {err}',
+                            throttle_duration_sec=2.0)
+
+    def on_joint_states(self, msg):
+        try:
+            theta = read_joint_positions(msg, self.joint_names)
+        except BadMessage as err:
+            return self._drop('joint_states', err)
+        self._theta = (theta, stamp_ns(msg.header), self.now_s())
+        self.try_cycle()
+
+    def on_hand(self, msg):
+        try:
+            self._hand = (read_point(msg, 'hand_position'), stamp_ns(msg.header))
+        except BadMessage as err:
+            return self._drop('hand_position', err)
+        self.try_cycle()
+
+    def on_babble(self, msg):
+        try:
+            self._babble = read_array(msg, len(self.joint_names), 'babble_commands', -1.0, 1.0)
+        except BadMessage as err:
+            return self._drop('babble_commands', err)
+        self.try_cycle()
+
+    def on_target(self, msg):
+        try:
+            self._target = (read_point(msg, 'target_position'), stamp_ns(msg.header), True)
+        except BadMessage as err:
+            return self._drop('target_position', err)
+        self.try_cycle()
+
+    def on_phase(self, msg):
+        phase = str(msg.data)
+        try:
+            changed = phase != self.core.phase
+            self.core.set_phase(phase)
+        except ValueError as err:
+            return self._drop('/experiment/phase', err)
+        if changed:
+            # A babbling command or target of the other phase is stale now.
+            if phase == 'reach':
+                self._babble = None
+            self.publish_metrics()
+        self.try_cycle()
+
+    # -- the cycle -------------------------------------------------------------------------
+
+    def _state(self):
+        """Return ``(theta, x_hand, stamp)`` if a fresh, consistent state is at hand."""
+        if self._theta is None or self._hand is None:
+            return None
+        theta, stamp, received_s = self._theta
+        if self.now_s() - received_s > self.params['state_timeout_s'] and not self.lockstep:
+            self.logger.warning('no fresh joint_states: waiting for the arm',
+                                throttle_duration_sec=5.0)
+            return None
+        if self._last_cycle_ns is not None and stamp <= self._last_cycle_ns:
+            return None
+        hand, hand_stamp = self._hand
+        if self.lockstep and hand_stamp != stamp:
+            return None
+        return theta, hand, stamp
+
+    def try_cycle(self):
+        phase = self.core.phase
+        if phase is None:
+            return
+        if phase == 'reach':
+            if self._target is None or not self._target[2]:
+                return
+        elif self._babble is None:
+            return
+        state = self._state()
+        if state is None:
+            return
+        theta, hand, stamp = state
+        if phase == 'reach':
+            target, target_stamp, _ = self._target
+            if self.lockstep and target_stamp != stamp:
+                return
+            command = self.core.step(theta, hand, x_target=target)
+            self._target = (target, target_stamp, False)
+        else:
+            command = self.core.step(theta, hand, babble=self._babble)
+            self._babble = None
+        self._last_cycle_ns = stamp
+        self._cycles += 1
+        self.publish_command(theta, command)
+
+    def publish_command(self, theta, command):
+        iface = self.control.interface
+        if iface == 'velocity':
+            self.command_pub.publish(make_float_array(self, self.core.to_velocity(command)))
+        elif iface == 'position':
+            self.command_pub.publish(make_float_array(self,
+                                                      self.core.to_position(theta, command)))
+        else:
+            traj_cls = self.message_type('trajectory_msgs/msg/JointTrajectory')
+            point_cls = self.message_type('trajectory_msgs/msg/JointTrajectoryPoint')
+            duration_cls = self.message_type('builtin_interfaces/msg/Duration')
+            horizon = self.control.trajectory_horizon_s
+            steps = max(1.0, horizon * self.control.rate_hz)
+            goal = self.core.to_position(theta, np.asarray(command) * steps)
+            point = point_cls(positions=goal.tolist(), velocities=[], accelerations=[],
+                              effort=[], time_from_start=duration_cls(
+                                  sec=int(horizon), nanosec=int((horizon % 1.0) * 1e9)))
+            self.command_pub.publish(traj_cls(joint_names=list(self.joint_names),
+                                              points=[point]))
+
+    # -- reporting and checkpoints ---------------------------------------------------------
+
+    def publish_metrics(self):
+        model = self.core.model
+        ns = self._theta[1] if self._theta is not None else 0
+        self.metrics_pub.publish(make_diagnostics(self, ns, model.name, {
+            'neurons': model.n_neurons, 'phase': self.core.phase,
+            'babble_steps': self.core.steps['babble'] + self.core.steps['tool'],
+            'reach_steps': self.core.steps['reach'], 'cycles': self._cycles}))
+
+    def save(self):
+        if self.checkpoint:
+            save_checkpoint(self.checkpoint, self.core.model)
+
+    def destroy_node(self):
+        try:
+            self.save()
+        finally:
+            super().destroy_node()

@@ -1,0 +1,33 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``as_controller``: the AS strategy driving one arm."""
+
+from katana_sm.nodes._controller import ControllerNode
+from katana_sm.ros.interface import run
+
+
+class ASController(ControllerNode):
+    """The AS controller node."""
+
+    def __init__(self):
+        super().__init__('AS', 'as_controller')
+
+
+def main(args=None):
+    run(ASController, args)
+
+
+if __name__ == '__main__':
+    main()

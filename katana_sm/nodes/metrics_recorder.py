@@ -1,0 +1,115 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``metrics_recorder``: the reaching error at each target stop, per model, live.
+
+It listens to ``/experiment/events`` (evaluation start, stop ends, evaluation
+end), to each arm's ``hand_position`` and to each controller's ``metrics``
+(its neuron count), pairs every stop's target with every hand at the stop's
+stamp (:class:`katana_sm.core.recorder.StopRecorder`), and at the end of each
+evaluation appends one row per model to ``csv_path`` and publishes the rows on
+``metrics`` (``diagnostic_msgs/DiagnosticArray``).
+"""
+
+import csv
+import os
+
+from katana_sm.core.recorder import StopRecorder
+from katana_sm.nodes._edge import (BadMessage, make_diagnostics, read_diagnostics, read_point,
+                                   stamp_ns)
+from katana_sm.ros.interface import Node, run
+import numpy as np
+
+CSV_FIELDS = ('step', 'tool', 'model', 'stops', 'missing', 'neurons', 'mean_m', 'median_m',
+              'p90_m')
+
+
+class MetricsRecorder(Node):
+    """The live recorder node."""
+
+    def __init__(self):
+        super().__init__('metrics_recorder')
+        p = self.declare_parameters({'arms': ['/as', '/dsm', '/rl'],
+                                     'csv_path': 'metrics.csv'})
+        self.params = p
+        self.arms = [a.rstrip('/') for a in p['arms']]
+        self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
+        self.recorder = StopRecorder(self.arms)
+        self.pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray', 'metrics')
+        self.create_subscription('diagnostic_msgs/msg/DiagnosticArray', '/experiment/events',
+                                 self.on_event, depth=1000)
+        for arm in self.arms:
+            self.create_subscription('geometry_msgs/msg/PointStamped', arm + '/hand_position',
+                                     lambda m, arm=arm: self.on_hand(arm, m), depth=1000)
+            self.create_subscription('diagnostic_msgs/msg/DiagnosticArray', arm + '/metrics',
+                                     lambda m, arm=arm: self.on_metrics(arm, m))
+        if p['csv_path']:
+            directory = os.path.dirname(os.path.abspath(p['csv_path']))
+            os.makedirs(directory, exist_ok=True)
+            with open(p['csv_path'], 'w', newline='', encoding='utf-8') as stream:
+                csv.writer(stream).writerow(CSV_FIELDS)
+
+    def on_hand(self, arm, msg):
+        try:
+            self.recorder.hand(arm, stamp_ns(msg.header), read_point(msg, 'hand_position'))
+        except BadMessage as err:
+            self.logger.warning(f'dropped malformed hand_position of {arm}: {err}',
+                                throttle_duration_sec=2.0)
+
+    def on_metrics(self, arm, msg):
+        for name, values in read_diagnostics(msg).items():
+            if 'neurons' in values:
+                self.models[arm] = name
+                self.recorder.neurons(arm, int(values['neurons']))
+
+    def on_event(self, msg):
+        events = read_diagnostics(msg).get('reaching_task')
+        if not events:
+            return
+        kind = events.get('event')
+        try:
+            if kind == 'start':
+                self.recorder.start(int(events['step']), events['tool'] == 'True')
+            elif kind == 'stop':
+                target = np.array([float(events[k]) for k in ('x', 'y', 'z')])
+                self.recorder.stop(int(events['stamp_ns']), target)
+            elif kind == 'end':
+                self.write(self.recorder.end())
+        except (KeyError, ValueError) as err:
+            self.logger.warning(f'dropped a malformed event {events}: {err}',
+                                throttle_duration_sec=2.0)
+
+    def write(self, rows):
+        for row in rows:
+            row['model'] = self.models.get(row['model'], row['model'])
+        if self.params['csv_path']:
+            with open(self.params['csv_path'], 'a', newline='', encoding='utf-8') as stream:
+                writer = csv.writer(stream)
+                for row in rows:
+                    writer.writerow([row[k] for k in CSV_FIELDS])
+        for row in rows:
+            values = {k: row[k] for k in CSV_FIELDS}
+            self.pub.publish(make_diagnostics(self, 0, row['model'], values))
+            self.logger.info(f"step {row['step']}{' (tool)' if row['tool'] else ''} "
+                             f"{row['model']}: mean {1000 * (row['mean_m'] or np.nan):.1f} mm "
+                             f"over {row['stops'] - row['missing']} stops")
+
+
+def main(args=None):
+    run(MetricsRecorder, args)
+
+
+if __name__ == '__main__':
+    main()
