@@ -214,9 +214,11 @@ class DynamicSensoryMotor(Model):
 
     # -- action selection by simulation ---------------------------------------------
 
-    def _allowed(self, theta_n, candidates):
+    def _allowed(self, theta_n, candidates, joints_axis=-1):
         """Mask of candidate commands that do not push a joint sitting at a limit."""
         tol = 0.5 * self.space.step_normalised
+        if joints_axis == 0:  # joints along the first axis: (n, 1) against (1, 3)
+            tol = tol[:, None]
         at_high = theta_n >= 1.0 - tol
         at_low = theta_n <= tol
         bad = ((candidates > 0) & at_high) | ((candidates < 0) & at_low)
@@ -239,7 +241,7 @@ class DynamicSensoryMotor(Model):
             gain = self.reward(x_world + magnitude[..., None] * moves if adaptive
                                else x_world + moves, x_target) - now  # eq. 24-28
             if self.config.respect_limits:
-                allowed = self._allowed(theta_n[:, None], candidates[None, :])
+                allowed = self._allowed(theta_n[:, None], candidates[None, :], joints_axis=0)
                 gain = np.where(allowed, gain, -np.inf)
             best = np.argmax(gain, axis=1)
             command = candidates[best]
