@@ -219,40 +219,32 @@ class KatanaArm(Body):
         low, high = np.array(self.space.joint_low), np.array(self.space.joint_high)
         l1, l2, l3 = self.lengths
         phi4 = np.linspace(-np.pi, np.pi, int(n_orientations), endpoint=False)
-        out = np.full((len(points), 4), np.nan)
-        ok = np.zeros(len(points), dtype=bool)
-        for p, (px, py, pz) in enumerate(points):
-            rho = np.hypot(px, py)
-            azimuth = np.arctan2(py, px) if rho > 1e-12 else 0.0
-            # theta1 = azimuth + k pi reaches the point with r = (-1)^k rho.
-            ks = np.arange(-2, 3)
-            pans = azimuth + ks * np.pi
-            keep = (pans >= low[0]) & (pans <= high[0])
-            pans, signs = pans[keep], np.where(ks[keep] % 2 == 0, 1.0, -1.0)
-            wr = signs[:, None] * rho - l3 * np.cos(phi4)[None, :]
-            wz = (pz - SHOULDER_HEIGHT_M) - l3 * np.sin(phi4)[None, :]
-            d2 = wr ** 2 + wz ** 2
-            cos3 = (d2 - l1 ** 2 - l2 ** 2) / (2 * l1 * l2)
-            valid = np.abs(cos3) <= 1.0
-            elbow = np.arccos(np.clip(cos3, -1.0, 1.0))
-            best = None
-            for sign3 in (1.0, -1.0):
-                t3 = sign3 * elbow
-                t2 = np.arctan2(wz, wr) - np.arctan2(l2 * np.sin(t3), l1 + l2 * np.cos(t3))
-                t2 = (t2 + np.pi) % (2 * np.pi) - np.pi
-                t4 = (phi4[None, :] - t2 - t3 + np.pi) % (2 * np.pi) - np.pi
-                pan = np.broadcast_to(pans[:, None], t2.shape)
-                cand = np.stack([pan, t2, t3, t4], axis=-1).reshape(-1, 4)
-                good = valid.reshape(-1) & np.all((cand >= low) & (cand <= high), axis=1)
-                if not np.any(good):
-                    continue
-                cand = cand[good]
-                cost = np.abs(cand - near).sum(axis=1)
-                j = int(np.argmin(cost))
-                if best is None or cost[j] < best[0]:
-                    best = (cost[j], cand[j])
-            if best is not None:
-                out[p], ok[p] = best[1], True
+        rho = np.hypot(points[:, 0], points[:, 1])
+        azimuth = np.where(rho > 1e-12, np.arctan2(points[:, 1], points[:, 0]), 0.0)
+        # The pan reaches the point facing it (theta1 = azimuth, r = rho) or turned half
+        # a turn away (theta1 = azimuth -+ pi, r = -rho); azimuth +- 2 pi is beyond the
+        # limits. Two choices per point, (p, 2).
+        pans = np.stack([azimuth, azimuth - np.pi * np.where(azimuth >= 0.0, 1.0, -1.0)], 1)
+        pan_ok = (pans >= low[0]) & (pans <= high[0])
+        r = np.stack([rho, -rho], axis=1)
+        # Wrist point for every pan choice and orientation: (p, 2, g).
+        wr = r[:, :, None] - l3 * np.cos(phi4)
+        wz = (points[:, 2] - SHOULDER_HEIGHT_M)[:, None, None] - l3 * np.sin(phi4)
+        cos3 = (wr ** 2 + wz ** 2 - l1 ** 2 - l2 ** 2) / (2 * l1 * l2)
+        valid = (np.abs(cos3) <= 1.0) & pan_ok[:, :, None]
+        elbow = np.arccos(np.clip(cos3, -1.0, 1.0))
+        t3 = np.stack([elbow, -elbow], axis=-1)  # (p, 2, g, 2)
+        t2 = (np.arctan2(wz, wr)[..., None] - np.arctan2(l2 * np.sin(t3), l1 + l2 * np.cos(t3))
+              + np.pi) % (2 * np.pi) - np.pi
+        t4 = (phi4[None, None, :, None] - t2 - t3 + np.pi) % (2 * np.pi) - np.pi
+        t1 = np.broadcast_to(pans[:, :, None, None], t2.shape)
+        cand = np.stack([t1, t2, t3, t4], axis=-1).reshape(len(points), -1, 4)
+        good = (np.broadcast_to(valid[..., None], t2.shape).reshape(len(points), -1)
+                & np.all((cand >= low) & (cand <= high), axis=-1))
+        cost = np.where(good, np.abs(cand - near).sum(axis=-1), np.inf)
+        best = np.argmin(cost, axis=1)
+        ok = good[np.arange(len(points)), best]
+        out = np.where(ok[:, None], cand[np.arange(len(points)), best], np.nan)
         if single:
             return out[0], bool(ok[0])
         return out, ok

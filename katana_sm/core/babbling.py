@@ -1,0 +1,147 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Random motor babbling: each joint -1, 0 or +1, held for a random number of steps.
+
+Every joint draws its command uniformly from {-1, 0, +1} and holds it for a
+number of steps drawn uniformly from ``[hold_min, hold_max]``; then it draws
+again. What happens at a joint limit is the ``limit`` parameter, because it
+decides what the learners see there:
+
+- ``push`` (default): a joint that reaches a limit keeps pushing into it for
+  ``dwell`` more steps, then bounces (its command flips sign for the rest of
+  its hold). While it pushes, the arm clamps it and the hand does not move
+  along it, so the learners see the command and no effect: a blocked joint
+  does not move.
+- ``turn``: a joint whose next step would cross a limit flips sign before the
+  step, so it never touches the limit and the learners never see a blocked
+  joint (what the first trial did).
+
+All randomness comes from one seeded ``numpy.random.Generator``.
+"""
+
+import dataclasses
+
+from katana_sm.core.config import check, check_choice, check_range
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class BabblingConfig:
+    """
+    Parameters of the random babbling.
+
+    :param hold_min: shortest hold of a command (steps).
+    :param hold_max: longest hold of a command (steps).
+    :param limit: ``push`` (push ``dwell`` blocked steps into a limit, then bounce) or
+        ``turn`` (bounce before touching the limit).
+    :param dwell: blocked steps pushed into a limit before bouncing (``push`` only).
+    """
+
+    hold_min: int = 1
+    hold_max: int = 100
+    limit: str = 'push'
+    dwell: int = 1
+
+    def __post_init__(self):
+        check_range('hold_min', self.hold_min, 1, 1_000_000)
+        check_range('hold_max', self.hold_max, 1, 1_000_000)
+        check('hold_max', self.hold_max >= self.hold_min,
+              f'must be >= hold_min ({self.hold_min}), got {self.hold_max}')
+        check_choice('limit', self.limit, ('push', 'turn'))
+        check_range('dwell', self.dwell, 0, 1_000_000)
+        for name in ('hold_min', 'hold_max', 'dwell'):
+            check(name, isinstance(getattr(self, name), int), 'must be an integer')
+
+
+class RandomBabbling:
+    """
+    Random babbling of the joints of a body, one command per call.
+
+    :param space: the body's :class:`~katana_sm.core.space.SensorimotorSpace` (its
+        joint limits and step).
+    :param rng: a ``numpy.random.Generator``.
+    :param config: a :class:`BabblingConfig`.
+    """
+
+    def __init__(self, space, rng, config=None):
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError('rng must be a numpy.random.Generator')
+        self.config = config if config is not None else BabblingConfig()
+        if not isinstance(self.config, BabblingConfig):
+            raise TypeError('config must be a BabblingConfig')
+        self.rng = rng
+        self.low = np.array(space.joint_low)
+        self.high = np.array(space.joint_high)
+        self.step_size = float(space.step)
+        n = space.n_joints
+        self._command = np.zeros(n)
+        self._remaining = np.zeros(n, dtype=int)
+        self._pushed = np.zeros(n, dtype=int)
+        #: Steps commanded into a limit so far (the learners saw them blocked).
+        self.blocked_steps = 0
+        #: Bounces at limits so far.
+        self.bounces = 0
+
+    def state(self):
+        """Return a copy of the transient state, to rewind with :meth:`restore`."""
+        return (self._command.copy(), self._remaining.copy(), self._pushed.copy(),
+                self.blocked_steps, self.bounces)
+
+    def restore(self, state):
+        """Rewind to a :meth:`state` (the generator is not rewound: new draws follow)."""
+        command, remaining, pushed, self.blocked_steps, self.bounces = state
+        self._command, self._remaining, self._pushed = (command.copy(), remaining.copy(),
+                                                        pushed.copy())
+
+    def redraw(self):
+        """End every joint's hold now: the next command is drawn afresh."""
+        self._remaining[:] = 0
+
+    def command(self, theta):
+        """
+        Return the next command for posture ``theta``.
+
+        :param theta: joint positions (rad), shape ``(n,)``.
+        :return: command in {-1, 0, +1} per joint, shape ``(n,)``.
+        """
+        theta = np.asarray(theta, dtype=float)
+        cfg = self.config
+        redraw = self._remaining <= 0
+        if np.any(redraw):
+            k = int(redraw.sum())
+            self._command[redraw] = self.rng.integers(-1, 2, size=k).astype(float)
+            self._remaining[redraw] = self.rng.integers(cfg.hold_min, cfg.hold_max + 1, size=k)
+        command = self._command
+        tol = 1e-9 * self.step_size
+        if cfg.limit == 'turn':
+            beyond = (((command > 0) & (theta + self.step_size > self.high + tol))
+                      | ((command < 0) & (theta - self.step_size < self.low - tol)))
+            command[beyond] = -command[beyond]
+            self.bounces += int(beyond.sum())
+        else:
+            at_limit = (((command > 0) & (theta >= self.high - tol))
+                        | ((command < 0) & (theta <= self.low + tol)))
+            bounce = at_limit & (self._pushed >= cfg.dwell)
+            push = at_limit & ~bounce
+            # The count survives a new draw, so a joint never pushes more than dwell
+            # steps in a row; it restarts once the joint has left the limit.
+            self._pushed[push] += 1
+            self._pushed[~at_limit] = 0
+            command[bounce] = -command[bounce]
+            self.blocked_steps += int(push.sum())
+            self.bounces += int(bounce.sum())
+        self._remaining -= 1
+        return command.copy()

@@ -1,0 +1,649 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Reaching tasks and their runners (learning off).
+
+Two tasks, both in world units:
+
+- :class:`ContinuousTask`, the paper's: a fixed sequence of target positions
+  (default 5000 iterations) recorded from the hand of the same arm during a
+  separate random exploration with its own seed, in which the target stops
+  ``n_stops`` times (default 120 cycles of moving then holding, evenly
+  spread). The error is the hand-target distance at the end of each stop
+  (``measure='stop_end'``) or when the target has just stopped
+  (``'stop_start'``). One lost reach can spoil the stops after it.
+- :class:`StaticTask`: targets from uniform random postures (their own seed),
+  each reached from the same posture in at most ``max_steps`` steps; the error
+  is the final distance.
+
+Runners drive a model (``act``, ``reset``) or a *batch policy* (many arms in
+lock-step, see :func:`batch_policy`): evaluations do not change a model, so
+the evaluations of many snapshots of a model (or many targets) run as one
+vectorised loop. A batch policy gives exactly the commands of its models
+(the tests check it), except for ties between equidistant prototypes, which
+a k-d tree may break differently from a scan.
+"""
+
+from katana_sm.core.absolute import AbsoluteStrategy
+from katana_sm.core.babbling import RandomBabbling
+from katana_sm.core.dsm import DynamicSensoryMotor
+from katana_sm.core.oracle import all_commands, choose_commands, limit_checker, Oracle
+from katana_sm.core.reinforcement import ReinforcementStrategy
+import numpy as np
+from scipy.spatial import cKDTree
+
+#: Measure points of the continuous task.
+MEASURES = ('stop_end', 'stop_start')
+
+
+# -- tasks --------------------------------------------------------------------------
+
+
+class ContinuousTask:
+    """
+    A fixed target sequence with stops.
+
+    :param targets: target position per iteration (world units), ``(t, m)``.
+    :param stop_start: first iteration of each stop (target still), ``(s,)``.
+    :param stop_end: last iteration of each stop, ``(s,)``.
+    :param start_posture: the posture every arm starts from, ``(n,)``.
+    :param stop_postures: postures that put the hand on each stop's target (a proof
+        that it is reachable), ``(s, n)``, or None.
+    """
+
+    def __init__(self, targets, stop_start, stop_end, start_posture, stop_postures=None):
+        self.targets = np.asarray(targets, dtype=float)
+        self.stop_start = np.asarray(stop_start, dtype=int)
+        self.stop_end = np.asarray(stop_end, dtype=int)
+        self.start_posture = np.asarray(start_posture, dtype=float)
+        self.stop_postures = None if stop_postures is None else np.asarray(stop_postures, float)
+        #: Exploration steps refused while recording (see :func:`make_continuous_task`).
+        self.refused_steps = 0
+        if self.targets.ndim != 2:
+            raise ValueError(f'targets must have shape (t, m), got {self.targets.shape}')
+        if self.stop_start.shape != self.stop_end.shape or np.any(self.stop_end <
+                                                                  self.stop_start):
+            raise ValueError('every stop must end at or after its start')
+
+    @property
+    def n_iterations(self):
+        return len(self.targets)
+
+    @property
+    def n_stops(self):
+        return len(self.stop_end)
+
+    @property
+    def stop_targets(self):
+        """Target position during each stop, ``(s, m)``."""
+        return self.targets[self.stop_end]
+
+    def measure_indices(self, measure='stop_end'):
+        """Return the iterations at which the error is measured."""
+        if measure not in MEASURES:
+            raise ValueError(f'measure must be one of {MEASURES}, got {measure!r}')
+        return self.stop_end if measure == 'stop_end' else self.stop_start
+
+    def scaled(self, factor, center, stop_postures=None):
+        """Return the task with its targets scaled by ``factor`` about ``center``."""
+        center = np.asarray(center, dtype=float)
+        return ContinuousTask(center + factor * (self.targets - center), self.stop_start,
+                              self.stop_end, self.start_posture, stop_postures)
+
+
+def scale_points(points, factor, center):
+    """Scale ``points`` by ``factor`` about ``center`` (world units)."""
+    center = np.asarray(center, dtype=float)
+    return center + factor * (np.asarray(points, dtype=float) - center)
+
+
+def make_continuous_task(body, rng, n_iterations=5000, n_stops=120, hold_fraction=0.5,
+                         babbling=None, start_posture=None, accept=None):
+    """
+    Record a continuous reaching task from a random exploration of ``body``.
+
+    The iterations are cut into ``n_stops`` cycles of (nearly) equal length; in
+    each, the target follows the exploring hand for the first ``1 - hold_fraction``
+    of the cycle and then holds still where the hand stopped. The exploration
+    starts from ``start_posture``, so the first target starts at the hand.
+
+    :param body: the exploring body (its ``forward`` and ``step``).
+    :param rng: the exploration's own ``numpy.random.Generator``.
+    :param n_iterations: length of the sequence.
+    :param n_stops: number of stops (cycles).
+    :param hold_fraction: share of each cycle in which the target holds still.
+    :param babbling: the exploration's :class:`~katana_sm.core.babbling.BabblingConfig`.
+    :param start_posture: default the body's mid-range posture.
+    :param accept: optional ``accept(point) -> bool``, asked of every target the
+        exploration is about to record (e.g. still reachable by a changed body). A
+        refused step is not taken: the target waits one iteration and every joint
+        draws a new command, so the exploration bounces off the refused region as off
+        a joint limit. The start must be accepted.
+    :return: a :class:`ContinuousTask`.
+    :raises ValueError: for bad sizes or a refused start.
+    """
+    n_iterations, n_stops = int(n_iterations), int(n_stops)
+    if n_stops < 1 or n_iterations < 2 * n_stops:
+        raise ValueError(f'need n_stops >= 1 and n_iterations >= 2 n_stops, got '
+                         f'{n_iterations} iterations and {n_stops} stops')
+    if not 0.0 < hold_fraction < 1.0:
+        raise ValueError(f'hold_fraction must be in (0, 1), got {hold_fraction}')
+    explorer = RandomBabbling(body.space, rng, babbling)
+    theta = body.mid_posture() if start_posture is None else np.asarray(start_posture, float)
+    start = theta.copy()
+    x = body.forward(theta)
+    if accept is not None and not accept(x):
+        raise ValueError('the start posture is refused by accept')
+    bounds = np.round(np.linspace(0, n_iterations, n_stops + 1)).astype(int)
+    targets = np.empty((n_iterations, body.space.n_sensors))
+    stop_start = np.empty(n_stops, dtype=int)
+    stop_postures = np.empty((n_stops, body.n_joints))
+    refused = 0
+    for c in range(n_stops):
+        lo, hi = bounds[c], bounds[c + 1]
+        n_move = min(hi - lo - 1, max(1, int(round((1.0 - hold_fraction) * (hi - lo)))))
+        for k in range(n_move):
+            proposal = body.step(theta, explorer.command(theta))
+            x_new = body.forward(proposal)
+            if accept is None or accept(x_new):
+                theta, x = proposal, x_new
+            else:
+                refused += 1
+                explorer.redraw()
+            targets[lo + k] = x
+        targets[lo + n_move:hi] = x
+        stop_start[c] = lo + n_move
+        stop_postures[c] = theta
+    task = ContinuousTask(targets, stop_start, bounds[1:] - 1, start, stop_postures)
+    task.refused_steps = refused
+    return task
+
+
+class StaticTask:
+    """
+    Targets reached one at a time from the same posture.
+
+    :param targets: ``(k, m)`` world units.
+    :param postures: postures the targets come from, ``(k, n)`` (so they are reachable).
+    :param start_posture: ``(n,)``.
+    :param max_steps: steps allowed per target.
+    """
+
+    def __init__(self, targets, postures, start_posture, max_steps):
+        self.targets = np.asarray(targets, dtype=float)
+        self.postures = np.asarray(postures, dtype=float)
+        self.start_posture = np.asarray(start_posture, dtype=float)
+        self.max_steps = int(max_steps)
+        if len(self.targets) != len(self.postures):
+            raise ValueError('one posture per target')
+
+    @property
+    def n_targets(self):
+        return len(self.targets)
+
+    def for_body(self, body):
+        """Return the task for another body: the same postures, their hand positions."""
+        return StaticTask(body.forward(self.postures), self.postures, self.start_posture,
+                          self.max_steps)
+
+
+def make_static_task(body, rng, n_targets=200, max_steps=300, start_posture=None):
+    """
+    Draw a static reaching task: targets at the hand of uniform random postures.
+
+    :param body: the body (joint limits, ``forward``).
+    :param rng: the task's own ``numpy.random.Generator``.
+    :param n_targets: number of targets.
+    :param max_steps: steps allowed per target.
+    :param start_posture: default the mid-range posture.
+    """
+    if int(n_targets) < 1 or int(max_steps) < 1:
+        raise ValueError('n_targets and max_steps must be >= 1')
+    postures = rng.uniform(body.space.joint_low, body.space.joint_high,
+                           (int(n_targets), body.n_joints))
+    start = body.mid_posture() if start_posture is None else np.asarray(start_posture, float)
+    return StaticTask(body.forward(postures), postures, start, max_steps)
+
+
+# -- batch policies -----------------------------------------------------------------
+
+
+class LoopPolicy:
+    """
+    A batch policy made of one model per arm, calling ``act`` arm by arm (any model).
+
+    :param models: one model per arm (the same object may serve several arms only if
+        it keeps no state between calls).
+    """
+
+    stateless = False
+
+    def __init__(self, models):
+        self.models = list(models)
+        self.n_arms = len(self.models)
+
+    def reset(self):
+        for model in self.models:
+            model.reset()
+
+    def precompute(self, points):
+        """Nothing to prepare."""
+
+    def act(self, arms, theta, x_hand, x_target, target_id):
+        return np.array([self.models[a].act(t, x, g)
+                         for a, t, x, g in zip(arms, theta, x_hand, x_target)])
+
+
+def _arm_map(n_snapshots, arms):
+    arms = np.arange(n_snapshots) if arms is None else np.asarray(arms, dtype=int)
+    if arms.ndim != 1 or (len(arms) and (arms.min() < 0 or arms.max() >= n_snapshots)):
+        raise ValueError(f'arms must index the {n_snapshots} snapshots')
+    return arms
+
+
+class _Nearest:
+    """L1 nearest prototypes of a fixed set (a scan up to 1024 of them, else a k-d tree)."""
+
+    _SCAN = 1024
+
+    def __init__(self, prototypes):
+        self.p = np.ascontiguousarray(prototypes, dtype=float)
+        self.tree = cKDTree(self.p) if len(self.p) > self._SCAN else None
+
+    def __len__(self):
+        return len(self.p)
+
+    def nearest(self, q):
+        """Return the nearest prototype of each query ``(b, d)`` (-1 when empty)."""
+        if not len(self.p):
+            return np.full(len(q), -1)
+        if self.tree is not None:
+            return np.asarray(self.tree.query(q, p=1)[1], dtype=int)
+        # Ties go to the oldest prototype, as in the SAW's own scan.
+        return np.argmin(np.abs(self.p[None, :, :] - q[:, None, :]).sum(axis=2), axis=1)
+
+    def candidates(self, q, k):
+        """
+        Return the ``k`` nearest prototypes of each query and a bound on all the others.
+
+        :return: ``(index, bound)``: prototype indices ``(b, k)`` in increasing index
+            order (-1 pads when there are fewer), and the distance ``(b,)`` of the
+            nearest prototype left out (inf when none is).
+        """
+        b, n = len(q), len(self.p)
+        index = np.full((b, k), -1)
+        bound = np.full(b, np.inf)
+        if n == 0:
+            return index, bound
+        if n <= k:
+            index[:, :n] = np.arange(n)
+            return index, bound
+        if self.tree is not None:
+            d, i = self.tree.query(q, k=k + 1, p=1)
+            bound[:] = d[:, k]
+            index[:] = np.sort(i[:, :k], axis=1)
+            return index, bound
+        d = np.abs(self.p[None, :, :] - q[:, None, :]).sum(axis=2)
+        order = np.argsort(d, axis=1, kind='stable')[:, :k + 1]
+        bound[:] = d[np.arange(b), order[:, k]]
+        index[:] = np.sort(order[:, :k], axis=1)
+        return index, bound
+
+
+class ASBatch:
+    """
+    Batched AS: each arm acts as its snapshot of an :class:`AbsoluteStrategy` would.
+
+    The winner for a target depends on the target alone, so :meth:`precompute`
+    finds every target's goal for every snapshot in one query.
+
+    :param models: AS snapshots (not changed).
+    :param arms: snapshot index of each arm (default one arm per snapshot).
+    """
+
+    stateless = True
+
+    def __init__(self, models, arms=None):
+        self.models = list(models)
+        self.arms = _arm_map(len(self.models), arms)
+        self.n_arms = len(self.arms)
+        self.space = self.models[0].space
+        self.config = self.models[0].config
+        if any(m.config != self.config for m in self.models):
+            raise ValueError('all AS snapshots must share one config')
+        self._goals = None
+
+    def reset(self):
+        """Nothing to forget."""
+
+    def precompute(self, points):
+        points_n = self.space.normalise_sensors(points)
+        goals = np.full((len(self.models), len(points_n), self.space.n_joints), np.nan)
+        for s, model in enumerate(self.models):
+            if model.n_neurons == 0:
+                continue
+            k = _Nearest(model.saw.prototypes).nearest(points_n)
+            goals[s] = model.associations[k]
+        self._goals = goals
+
+    def act(self, arms, theta, x_hand, x_target, target_id):
+        goal = self._goals[self.arms[arms], target_id]
+        diff = goal - self.space.normalise_joints(theta)
+        step = self.space.step_normalised
+        with np.errstate(invalid='ignore'):
+            move = np.abs(diff) > self.config.deadband * step
+        command = np.where(move, np.sign(diff), 0.0)
+        if self.config.magnitude == 'adaptive':
+            command = command * np.minimum(1.0, np.abs(np.nan_to_num(diff)) / step)
+        return command
+
+
+class DSMBatch:
+    """
+    Batched DSM: each arm acts as its snapshot of a :class:`DynamicSensoryMotor` would.
+
+    Each arm keeps, per layer, a list of its ``k`` nearest prototypes (L1, normalised
+    joints) built at an anchor posture, with the distance of the nearest prototype
+    left out. After the arm has moved ``a`` from the anchor, the best listed prototype
+    is the winner as long as it is nearer than ``bound - a`` (triangle inequality);
+    otherwise the list is built again. Exact, and most steps need no search.
+
+    :param models: DSM snapshots (not changed); they must share one config and reward.
+    :param arms: snapshot index of each arm (default one arm per snapshot).
+    :param k: length of the candidate lists.
+    """
+
+    stateless = True
+
+    def __init__(self, models, arms=None, k=16):
+        self.models = list(models)
+        self.arms = _arm_map(len(self.models), arms)
+        self.n_arms = len(self.arms)
+        self.k = int(k)
+        first = self.models[0]
+        self.space = first.space
+        self.config = first.config
+        self.reward = first.reward
+        if any(m.config != self.config for m in self.models):
+            raise ValueError('all DSM snapshots must share one config')
+        n, m_dim = self.space.n_joints, self.space.n_sensors
+        self._index = [[_Nearest(m.layers[i].prototypes) for i in range(n)]
+                       for m in self.models]
+        # Per layer, every snapshot's laws (world units per unit command) in one table,
+        # each block followed by a zero row that empty layers (winner -1) point to.
+        sizes = np.array([[len(m.layers[i]) for i in range(n)] for m in self.models])
+        self._offset = np.vstack([np.zeros((1, n), dtype=int),
+                                  np.cumsum(sizes + 1, axis=0)])[:-1]
+        self._sizes = sizes
+        self._laws = [np.vstack([np.vstack([m.laws(i) * self.space.sensor_scale,
+                                            np.zeros((1, m_dim))]) for m in self.models])
+                      for i in range(n)]
+        # Prototypes with a far-away row appended for index -1 (never a winner).
+        self._protos = [[np.vstack([m.layers[i].prototypes, np.full((1, n), 1e9)])
+                         for i in range(n)] for m in self.models]
+        self._combos = all_commands(n)
+        #: Candidate lists built so far (a measure of the search work).
+        self.searches = 0
+        self.reset()
+
+    def reset(self):
+        n = self.space.n_joints
+        self._cand = np.full((self.n_arms, n, self.k), -1)
+        self._cand_p = np.full((self.n_arms, n, self.k, n), 1e9)
+        self._anchor = np.zeros((self.n_arms, n, n))
+        self._bound = np.full((self.n_arms, n), -np.inf)  # forces a first build
+
+    def precompute(self, points):
+        """Nothing to prepare."""
+
+    def _rebuild(self, arms, layer, theta_n):
+        snaps = self.arms[arms]
+        for s in np.unique(snaps):
+            sel = snaps == s
+            rows = arms[sel]
+            index, bound = self._index[s][layer].candidates(theta_n[sel], self.k)
+            self._cand[rows, layer] = index
+            self._cand_p[rows, layer] = self._protos[s][layer][index]
+            self._anchor[rows, layer] = theta_n[sel]
+            self._bound[rows, layer] = bound
+            self.searches += len(rows)
+
+    def winners(self, arms, theta_n):
+        """Return the winner of every layer for arms ``arms`` at ``theta_n``, ``(b, n)``."""
+        d = np.abs(self._cand_p[arms] - theta_n[:, None, None, :]).sum(axis=3)
+        best = np.argmin(d, axis=2)  # candidates are in index order: ties -> oldest
+        d_best = np.take_along_axis(d, best[..., None], axis=2)[..., 0]
+        moved = np.abs(self._anchor[arms] - theta_n[:, None, :]).sum(axis=2)
+        stale = ~(d_best < self._bound[arms] - moved - 1e-12)
+        if np.any(stale):
+            for i in range(self.space.n_joints):
+                rows = np.flatnonzero(stale[:, i])
+                if len(rows):
+                    self._rebuild(arms[rows], i, theta_n[rows])
+            # A list built here holds the winner.
+            d = np.abs(self._cand_p[arms] - theta_n[:, None, None, :]).sum(axis=3)
+            best = np.argmin(d, axis=2)
+        return np.take_along_axis(self._cand[arms], best[..., None], axis=2)[..., 0]
+
+    def act(self, arms, theta, x_hand, x_target, target_id):
+        space = self.space
+        theta_n = space.normalise_joints(theta)
+        winners = self.winners(arms, theta_n)
+        snaps = self.arms[arms]
+        rows = self._offset[snaps] + np.where(winners >= 0, winners, self._sizes[snaps])
+        moves = np.stack([law[rows[:, i]] for i, law in enumerate(self._laws)], axis=1)
+        # As DSM.act does: the hand goes through the sensor normalisation and back.
+        x_world = space.normalise_sensors(x_hand) * space.sensor_scale + space.sensor_low
+        allowed = None
+        if self.config.respect_limits:
+            allowed = limit_checker(theta_n, space.step_normalised, self.config.select)
+        return choose_commands(moves, x_world, x_target, self.config.select, self.reward,
+                               allowed, self.config.magnitude, self._combos)
+
+
+class OracleBatch:
+    """
+    Batched oracle: every arm picks as :class:`~katana_sm.core.oracle.Oracle` does.
+
+    :param oracle: the oracle (its body and config).
+    :param n_arms: number of arms.
+    """
+
+    stateless = True
+
+    def __init__(self, oracle, n_arms):
+        self.oracle = oracle
+        self.n_arms = int(n_arms)
+
+    def reset(self):
+        """Nothing to forget."""
+
+    def precompute(self, points):
+        """Nothing to prepare."""
+
+    def act(self, arms, theta, x_hand, x_target, target_id):
+        oracle = self.oracle
+        allowed = None
+        if oracle.config.respect_limits:
+            allowed = limit_checker(oracle.space.normalise_joints(theta),
+                                    oracle.space.step_normalised, oracle.config.select)
+        return choose_commands(oracle.moves(theta), x_hand, x_target, oracle.config.select,
+                               oracle.reward, allowed, oracle.config.magnitude,
+                               oracle._combos)
+
+
+class RLBatch:
+    """
+    Batched RL: independent within-trial learners, one per arm, sharing one generator.
+
+    With one arm and the same generator it draws the same numbers as
+    :class:`~katana_sm.core.reinforcement.ReinforcementStrategy`.
+
+    :param space: the sensorimotor space.
+    :param config: an :class:`~katana_sm.core.reinforcement.RLConfig`.
+    :param rng: a ``numpy.random.Generator``.
+    :param n_arms: number of arms.
+    """
+
+    stateless = False
+
+    def __init__(self, space, config, rng, n_arms):
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError('rng must be a numpy.random.Generator')
+        self.space, self.config, self.rng, self.n_arms = space, config, rng, int(n_arms)
+        self.reset()
+
+    def reset(self):
+        n = self.space.n_joints
+        self.weights = np.zeros((self.n_arms, n))
+        self._prev_distance = np.full(self.n_arms, np.nan)
+        self._prev_progress = np.full(self.n_arms, np.nan)
+        self._prev_command = np.zeros((self.n_arms, n))
+
+    def precompute(self, points):
+        """Nothing to prepare."""
+
+    def act(self, arms, theta, x_hand, x_target, target_id):
+        cfg = self.config
+        distance = np.linalg.norm(np.asarray(x_target, float) - np.asarray(x_hand, float),
+                                  axis=1)
+        prev = self._prev_distance[arms]
+        seen = ~np.isnan(prev)
+        progress = prev - distance  # eq. 9
+        if cfg.reward == 'progress':
+            signal = progress
+        else:
+            prev_progress = self._prev_progress[arms]
+            signal = np.where(np.isnan(prev_progress), 0.0, progress - prev_progress)
+        signal = np.where(seen, signal, 0.0)
+        self.weights[arms] += cfg.learning_rate * self._prev_command[arms] * signal[:, None]
+        self._prev_progress[arms] = np.where(seen, progress, self._prev_progress[arms])
+        self._prev_distance[arms] = distance
+        noise = self.rng.uniform(-cfg.noise, cfg.noise, (len(arms), self.space.n_joints))
+        u = self.weights[arms] + noise
+        tau = cfg.threshold
+        command = np.where(u > tau, 1.0, np.where(u < -tau, -1.0, 0.0))  # eq. 5
+        self._prev_command[arms] = command
+        return command
+
+
+def batch_policy(models, arms=None, rng=None, n_arms=None):
+    """
+    Return the fastest batch policy for snapshots of one model class.
+
+    :param models: snapshots of one model (AS, DSM), or one RL or oracle model.
+    :param arms: snapshot index per arm (AS and DSM; default one arm per snapshot).
+    :param rng: RL's generator (default the model's).
+    :param n_arms: number of arms for RL and the oracle (default ``len(arms)`` or 1).
+    :return: a batch policy; models of other classes get a :class:`LoopPolicy`, which
+        requires one model per arm.
+    """
+    models = list(models)
+    first = models[0]
+    kind = type(first)
+    if kind is AbsoluteStrategy and all(type(m) is kind for m in models):
+        return ASBatch(models, arms)
+    if kind is DynamicSensoryMotor and all(type(m) is kind for m in models):
+        return DSMBatch(models, arms)
+    count = n_arms if n_arms is not None else (len(arms) if arms is not None else len(models))
+    if kind is ReinforcementStrategy and len(models) == 1:
+        return RLBatch(first.space, first.config, rng if rng is not None else first.rng, count)
+    if kind is Oracle and len(models) == 1:
+        return OracleBatch(first, count)
+    if arms is not None:
+        models = [models[a] for a in _arm_map(len(models), arms)]
+    return LoopPolicy(models)
+
+
+# -- runners ------------------------------------------------------------------------
+
+
+def run_continuous_batch(policy, body, task, measure='stop_end', return_distances=False):
+    """
+    Run the continuous task for every arm of a batch policy (learning off).
+
+    Every arm starts from the task's start posture. At iteration ``t`` each arm sees
+    its hand and the target ``targets[t]``, the distance is recorded, the policy
+    commands and the body moves.
+
+    :return: per-stop errors ``(b, s)`` (world units); with ``return_distances`` also
+        the distance at every iteration ``(b, t)``.
+    """
+    idx = task.measure_indices(measure)
+    b = policy.n_arms
+    theta = np.repeat(task.start_posture[None, :], b, axis=0)
+    arms = np.arange(b)
+    policy.reset()
+    policy.precompute(task.targets)
+    distances = np.empty((b, task.n_iterations))
+    ids = np.zeros(b, dtype=int)
+    for t in range(task.n_iterations):
+        x = body.forward(theta)
+        target = np.broadcast_to(task.targets[t], x.shape)
+        distances[:, t] = np.linalg.norm(x - target, axis=1)
+        ids[:] = t
+        theta = body.step(theta, policy.act(arms, theta, x, target, ids))
+    errors = distances[:, idx]
+    return (errors, distances) if return_distances else errors
+
+
+def run_continuous(model, body, task, measure='stop_end'):
+    """Run the continuous task with one model (learning off); return per-stop errors."""
+    return run_continuous_batch(LoopPolicy([model]), body, task, measure)[0]
+
+
+def run_static_batch(policy, body, task):
+    """
+    Run the static task, one arm per target, all in lock-step (learning off).
+
+    Arms of a stateless policy whose command is all zeros have converged (the next
+    step would be the same) and are not computed again.
+
+    :param policy: a batch policy with ``task.n_targets`` arms; arm ``k`` reaches
+        target ``k``.
+    :return: final hand-target distances, ``(k,)`` (world units).
+    """
+    k = task.n_targets
+    if policy.n_arms != k:
+        raise ValueError(f'the policy has {policy.n_arms} arms for {k} targets')
+    theta = np.repeat(task.start_posture[None, :], k, axis=0)
+    policy.reset()
+    policy.precompute(task.targets)
+    active = np.arange(k)
+    for _ in range(task.max_steps):
+        if not len(active):
+            break
+        th = theta[active]
+        command = policy.act(active, th, body.forward(th), task.targets[active], active)
+        theta[active] = body.step(th, command)
+        if policy.stateless:
+            active = active[np.any(command != 0.0, axis=1)]
+    return np.linalg.norm(body.forward(theta) - task.targets, axis=1)
+
+
+def run_static(model, body, task):
+    """
+    Run the static task with one model, target after target (``reset`` before each).
+
+    :return: final hand-target distances, ``(k,)``.
+    """
+    errors = np.empty(task.n_targets)
+    for j, target in enumerate(task.targets):
+        model.reset()
+        theta = task.start_posture.copy()
+        for _ in range(task.max_steps):
+            theta = body.step(theta, model.act(theta, body.forward(theta), target))
+        errors[j] = np.linalg.norm(body.forward(theta) - target)
+    return errors

@@ -1,0 +1,213 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Reaching tasks, the batched runners against the models' own act, the oracle, metrics."""
+
+from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
+from katana_sm.core.babbling import RandomBabbling
+from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
+from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, KatanaArm, SHOULDER_M
+from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
+from katana_sm.core.oracle import Oracle, OracleConfig
+from katana_sm.core.reaching import (ASBatch, batch_policy, DSMBatch, LoopPolicy,
+                                     make_continuous_task, make_static_task, OracleBatch,
+                                     RLBatch, run_continuous, run_continuous_batch, run_static,
+                                     run_static_batch, scale_points)
+from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope='module')
+def arm():
+    return KatanaArm()
+
+
+@pytest.fixture(scope='module')
+def learned(arm):
+    """AS and DSM after 3000 babbling steps, with snapshots at 1000 and 2000."""
+    as_model = AbsoluteStrategy(arm.space, ASConfig(vigilance=0.98))
+    dsm = DynamicSensoryMotor(arm.space, DSMConfig(vigilance=0.005))
+    babbler = RandomBabbling(arm.space, np.random.default_rng(0))
+    theta = arm.mid_posture()
+    snapshots = []
+    for step in range(3000):
+        if step in (1000, 2000):
+            snapshots.append((AbsoluteStrategy.from_state_dict(as_model.state_dict()),
+                              DynamicSensoryMotor.from_state_dict(dsm.state_dict())))
+        command = babbler.command(theta)
+        x = arm.forward(theta)
+        as_model.learn(theta, command, x)
+        dsm.learn(theta, command, x)
+        theta = arm.step(theta, command)
+    snapshots.append((as_model, dsm))
+    return snapshots
+
+
+@pytest.fixture(scope='module')
+def short_task(arm):
+    return make_continuous_task(arm, np.random.default_rng(5), n_iterations=400, n_stops=10)
+
+
+def test_continuous_task_has_exactly_120_stops_all_reachable_with_and_without_tool(arm):
+    tool = arm.with_tool(DEFAULT_TOOL_LENGTH_M)
+    scale = tool.reach_m / arm.reach_m
+
+    def reachable_with_tool(point):
+        return tool.inverse(scale_points(point, scale, SHOULDER_M), n_orientations=240)[1]
+    task = make_continuous_task(arm, np.random.default_rng(1), accept=reachable_with_tool)
+    assert task.n_iterations == 5000 and task.n_stops == 120
+    # Each stop holds the target still from its start to its end, and the stops tile
+    # the sequence evenly: cycles of 41 or 42 iterations, half of each held.
+    for s, e in zip(task.stop_start, task.stop_end):
+        assert np.all(task.targets[s:e + 1] == task.targets[e])
+    cycles = np.diff(np.concatenate([[-1], task.stop_end]))
+    assert set(cycles.tolist()) <= {41, 42}
+    holds = task.stop_end - task.stop_start + 1
+    assert np.all((holds >= 20) & (holds <= 22))
+    # Reachable: the exploring arm's own posture is on every stop, and with the tool
+    # inverse kinematics finds a posture within the limits for every scaled stop.
+    np.testing.assert_allclose(arm.forward(task.stop_postures), task.stop_targets, atol=1e-12)
+    scaled = task.scaled(scale, SHOULDER_M)
+    postures, ok = tool.inverse(scaled.stop_targets)
+    assert ok.all()
+    np.testing.assert_allclose(tool.forward(postures), scaled.stop_targets, atol=1e-9)
+    # The targets move: the exploration is not stuck.
+    assert len(np.unique(task.stop_targets.round(4), axis=0)) > 100
+
+
+def test_continuous_task_starts_at_the_hand_and_moves_at_the_arms_speed(arm):
+    task = make_continuous_task(arm, np.random.default_rng(2), n_iterations=600, n_stops=12)
+    start = arm.forward(task.start_posture)
+    speed = np.linalg.norm(np.diff(np.vstack([start, task.targets]), axis=0), axis=1)
+    # One step of 0.01 rad on all four joints moves the hand at most 4 x 0.01 x reach.
+    assert speed.max() <= 4 * 0.01 * arm.reach_m
+    assert speed[0] > 0.0
+
+
+def test_refused_exploration_steps_are_not_taken(arm):
+    def low_enough(point):
+        return point[2] < 0.75
+    task = make_continuous_task(arm, np.random.default_rng(3), n_iterations=1000,
+                                n_stops=20, accept=low_enough)
+    assert np.all(task.targets[:, 2] < 0.75)
+
+
+def test_static_task_targets_come_from_postures_within_the_limits(arm):
+    task = make_static_task(arm, np.random.default_rng(4))
+    assert task.n_targets == 200 and task.max_steps == 300
+    assert np.all(task.postures >= arm.space.joint_low)
+    assert np.all(task.postures <= arm.space.joint_high)
+    np.testing.assert_allclose(arm.forward(task.postures), task.targets)
+    tool = arm.with_tool(DEFAULT_TOOL_LENGTH_M)
+    np.testing.assert_allclose(task.for_body(tool).targets, tool.forward(task.postures))
+
+
+def same(a, b):
+    # The same commands give the same trajectories; the distances may differ in the last
+    # bit, as a matrix product over a batch may sum in another order than over one arm.
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize('dsm_config', [
+    {}, {'select': 'exhaustive'}, {'respect_limits': True}])
+def test_batched_runs_give_exactly_the_models_own_errors(arm, learned, short_task, dsm_config):
+    as_model, dsm = learned[-1]
+    dsm = DynamicSensoryMotor.from_state_dict(dsm.state_dict())
+    dsm.config = DSMConfig(**{'vigilance': 0.005, **dsm_config})
+    for model, policy in ((as_model, ASBatch([as_model])), (dsm, DSMBatch([dsm], k=4))):
+        own = run_continuous(model, arm, short_task)
+        batched = run_continuous_batch(policy, arm, short_task)[0]
+        same(own, batched)
+
+
+def test_batched_snapshots_each_act_as_their_own_model(arm, learned, short_task):
+    as_models = [s[0] for s in learned]
+    dsm_models = [s[1] for s in learned]
+    assert len({m.n_neurons for m in dsm_models}) == 3
+    for models, policy in ((as_models, batch_policy(as_models)),
+                           (dsm_models, batch_policy(dsm_models))):
+        batched = run_continuous_batch(policy, arm, short_task)
+        for model, row in zip(models, batched):
+            same(row, run_continuous(model, arm, short_task))
+
+
+def test_static_batch_matches_target_by_target_runs(arm, learned):
+    _, dsm = learned[-1]
+    task = make_static_task(arm, np.random.default_rng(6), n_targets=6, max_steps=60)
+    arms = np.zeros(task.n_targets, dtype=int)
+    batched = run_static_batch(DSMBatch([dsm], arms), arm, task)
+    same(batched, run_static(dsm, arm, task))
+    oracle = Oracle(arm)
+    same(run_static_batch(OracleBatch(oracle, 6), arm, task), run_static(oracle, arm, task))
+
+
+def test_rl_batch_with_one_arm_draws_and_adapts_as_the_model(arm, short_task):
+    config = RLConfig()
+    model = ReinforcementStrategy(arm.space, config, np.random.default_rng(9))
+    policy = RLBatch(arm.space, config, np.random.default_rng(9), 1)
+    same(run_continuous(model, arm, short_task), run_continuous_batch(policy, arm, short_task)[0])
+
+
+def test_evaluation_leaves_the_models_unchanged(arm, learned, short_task):
+    as_model, dsm = learned[-1]
+    before = {k: v.copy() for k, v in dsm.state_dict().items()}
+    run_continuous_batch(DSMBatch([dsm]), arm, short_task)
+    run_continuous(dsm, arm, short_task)
+    after = dsm.state_dict()
+    assert before.keys() == after.keys()
+    for key in before:
+        assert np.array_equal(before[key], after[key]), key
+
+
+def test_loop_policy_serves_any_model(arm, short_task):
+    oracle = Oracle(arm)
+    np.testing.assert_array_equal(run_continuous_batch(LoopPolicy([oracle]), arm, short_task),
+                                  run_continuous_batch(OracleBatch(oracle, 1), arm, short_task))
+
+
+def test_oracle_with_every_command_reaches_static_targets_within_millimetres(arm):
+    task = make_static_task(arm, np.random.default_rng(7), n_targets=100)
+    oracle = Oracle(arm, OracleConfig(select='exhaustive'))
+    errors = run_static_batch(OracleBatch(oracle, task.n_targets), arm, task)
+    stats = error_stats(errors)
+    assert stats['within'] >= 0.85 and stats['median'] < 0.003
+
+
+def test_oracle_follows_its_body_when_the_tool_is_added(arm, short_task):
+    tool = arm.with_tool(DEFAULT_TOOL_LENGTH_M)
+    oracle = Oracle(arm)
+    theta = arm.mid_posture()
+    np.testing.assert_allclose(oracle.moves(theta), arm.jacobian(theta).T * 0.01)
+    oracle.body = tool
+    np.testing.assert_allclose(oracle.moves(theta), tool.jacobian(theta).T * 0.01)
+
+
+def test_error_statistics_and_spread_over_seeds():
+    stats = error_stats([0.001, 0.002, 0.004, 0.010], within=0.005)
+    assert stats['mean'] == pytest.approx(0.00425)
+    assert stats['median'] == pytest.approx(0.003)
+    assert stats['within'] == 0.75
+    assert stats['p90'] == pytest.approx(np.percentile([0.001, 0.002, 0.004, 0.010], 90))
+    assert mean_spread([1.0, 3.0]) == {'mean': 2.0, 'spread': pytest.approx(2 ** 0.5),
+                                       'count': 2}
+    assert mean_spread([None, 4.0]) == {'mean': 4.0, 'spread': 0.0, 'count': 1}
+    assert mean_spread([None]) == {'mean': None, 'spread': None, 'count': 0}
+
+
+def test_recovery_counts_babbling_steps_until_within_the_factor():
+    steps = [100, 200, 300, 400]
+    assert recovery_steps(steps, [9.0, 4.0, 2.0, 1.0], 100, 2.0, 1.5) == 200
+    assert recovery_steps(steps, [2.5, 4.0, 2.0, 1.0], 100, 2.0, 1.5) == 0
+    assert recovery_steps(steps, [9.0, 9.0, 9.0, 9.0], 100, 2.0, 1.5) is None
