@@ -241,8 +241,10 @@ class NodeImpl:
             return
         stamp = time.time_ns()
         tag = {'warning': 'WARN'}.get(level, level.upper())
-        print(f'[{tag}] [{stamp // 10**9}.{stamp % 10**9:09d}] [{self.logger_name}]: {text}',
-              file=sys.stderr, flush=True)
+        # One write per line, so lines of processes sharing a terminal do not interleave.
+        sys.stderr.write(f'[{tag}] [{stamp // 10**9}.{stamp % 10**9:09d}] '
+                         f'[{self.logger_name}]: {text}\n')
+        sys.stderr.flush()
 
     def now(self):
         stamp = time.time_ns()

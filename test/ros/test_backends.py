@@ -23,6 +23,9 @@ import sys
 from conftest import child_env, HERE
 import pytest
 
+# Child processes are involved: fail rather than hang if one never answers.
+pytestmark = pytest.mark.timeout(180)
+
 EXAMPLE = os.path.join(HERE, 'example_node.py')
 BACKENDS = {'rclpy': {'fake_rclpy': True}, 'dds': {'backend': 'dds'}}
 PARAMS_YAML = """

@@ -28,6 +28,9 @@ from katana_sm.ros import backend_dds, interface
 import pytest
 from samples import samples
 
+# Child processes are involved: fail rather than hang if one never answers.
+pytestmark = pytest.mark.timeout(180)
+
 
 @pytest.fixture(scope='module')
 def peer():

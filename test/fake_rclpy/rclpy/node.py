@@ -55,8 +55,9 @@ class RcutilsLogger:
         if _SEVERITY[severity] < self.level:
             return False
         stamp = time.time_ns()
-        print(f'[{severity}] [{stamp // 10**9}.{stamp % 10**9:09d}] [{self.name}]: {message}',
-              file=sys.stderr, flush=True)
+        sys.stderr.write(f'[{severity}] [{stamp // 10**9}.{stamp % 10**9:09d}] '
+                         f'[{self.name}]: {message}\n')
+        sys.stderr.flush()
         return True
 
     def debug(self, message, **kwargs):

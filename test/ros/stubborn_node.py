@@ -1,0 +1,33 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""A misbehaving node for the launcher tests: ignores SIGINT and SIGTERM, has a child."""
+
+import signal
+import subprocess
+import sys
+import time
+
+
+def main(args=None):
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    child = subprocess.Popen(['sleep', '3600'])
+    print(f'[stubborn] grandchild pid {child.pid}', file=sys.stderr, flush=True)
+    while True:
+        time.sleep(1.0)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

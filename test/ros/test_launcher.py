@@ -1,0 +1,127 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The launcher stops its whole graph on SIGTERM, Ctrl-C, or its own death: no orphans."""
+
+import re
+import signal
+import subprocess
+import sys
+import time
+
+from conftest import child_env
+from katana_sm.ros.launcher import Launcher, NodeSpec
+import pytest
+
+# Child processes are involved: fail rather than hang if one never answers.
+pytestmark = pytest.mark.timeout(180)
+
+GRAPH = """
+import sys
+from katana_sm.ros.launcher import launch, NodeSpec
+specs = [NodeSpec('example_node', name='a', namespace='/as', parameters={'count': 10**9}),
+         NodeSpec('example_node', name='b', namespace='/dsm', parameters={'count': 10**9})]
+if 'stubborn' in sys.argv:
+    specs.append(NodeSpec('stubborn_node'))
+sys.exit(launch(specs, grace_s=1.0))
+"""
+
+
+def gone(pid, wait_s=10.0):
+    """Return whether ``pid`` no longer exists (zombies count as alive), waiting a bit."""
+    end = time.monotonic() + wait_s
+    while time.monotonic() < end:
+        try:
+            with open(f'/proc/{pid}/stat') as stat:
+                if stat.read().rsplit(')', 1)[1].split()[0] == 'Z':
+                    time.sleep(0.05)
+                    continue
+        except FileNotFoundError:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def start_graph(*flags):
+    """Start the launcher; return it and the pids of its nodes and grandchildren."""
+    launcher = subprocess.Popen([sys.executable, '-c', GRAPH, *flags], env=child_env(),
+                                stderr=subprocess.PIPE, text=True)
+    expected_nodes = 3 if 'stubborn' in flags else 2
+    node_pids, grandchild_pids, spinning = [], [], 0
+    lines = []
+    while len(node_pids) < expected_nodes or spinning < 2 or (
+            'stubborn' in flags and not grandchild_pids):
+        line = launcher.stderr.readline()
+        assert line, 'launcher ended early:\n' + ''.join(lines)
+        lines.append(line)
+        node_pids += [int(p) for p in re.findall(r'started .* \(pid (\d+)\)', line)]
+        grandchild_pids += [int(p) for p in re.findall(r'grandchild pid (\d+)', line)]
+        spinning += line.count('ticking')
+    return launcher, node_pids, grandchild_pids
+
+
+def test_sigterm_to_the_launcher_stops_every_node_and_leaves_no_orphans():
+    launcher, nodes, _ = start_graph()
+    launcher.send_signal(signal.SIGTERM)
+    _, err = launcher.communicate(timeout=60)
+    assert launcher.returncode == 0, err
+    assert all(gone(pid) for pid in nodes)
+    # SIGINT was enough: the nodes shut down cleanly, nothing needed SIGKILL.
+    assert 'SIGKILL' not in err and 'exited with 0' in err
+
+
+def test_ctrl_c_to_the_launcher_stops_every_node():
+    launcher, nodes, _ = start_graph()
+    launcher.send_signal(signal.SIGINT)
+    launcher.communicate(timeout=60)
+    assert all(gone(pid) for pid in nodes)
+
+
+def test_a_node_that_ignores_signals_is_killed_with_its_children_after_the_grace_period():
+    launcher, nodes, grandchildren = start_graph('stubborn')
+    launcher.send_signal(signal.SIGTERM)
+    _, err = launcher.communicate(timeout=60)
+    assert 'SIGTERM' in err and 'SIGKILL' in err, err
+    assert all(gone(pid) for pid in nodes + grandchildren)
+
+
+def test_nodes_die_with_a_killed_launcher():
+    launcher, nodes, _ = start_graph()
+    launcher.kill()
+    launcher.wait(timeout=30)
+    assert all(gone(pid) for pid in nodes)
+
+
+def test_leaving_the_with_block_reaps_the_whole_graph(tmp_path):
+    specs = [NodeSpec('example_node', name='c', parameters={'count': 10**9})]
+    env = {'PYTHONPATH': child_env()['PYTHONPATH']}
+    with open(tmp_path / 'launcher.log', 'w') as log:
+        with Launcher(specs, env=env, grace_s=1.0, log=log) as graph:
+            pids = graph.pids()
+            assert all(not gone(pid, wait_s=0.0) for pid in pids)
+    assert all(p.returncode is not None for _, p in graph.processes)
+    assert all(gone(pid) for pid in pids)
+
+
+def test_node_specs_become_ros_args():
+    spec = NodeSpec('katana_sm.nodes.dsm_controller', name='ctrl', namespace='/dsm',
+                    params_files=('config/dsm.yaml',), remaps=(('commands', '/arm/cmd'),),
+                    parameters={'seed': 3, 'verbose': True, 'joints': ['a', 'b']})
+    assert spec.ros_args() == [
+        '--ros-args', '-r', '__ns:=/dsm', '-r', '__node:=ctrl',
+        '--params-file', 'config/dsm.yaml', '-r', 'commands:=/arm/cmd',
+        '-p', 'seed:=3', '-p', 'verbose:=true', '-p', 'joints:=[a, b]']
+    assert spec.command()[1:4] == ['-m', 'katana_sm.ros.launcher',
+                                   'katana_sm.nodes.dsm_controller']
+    assert spec.label == 'dsm/ctrl'
