@@ -33,7 +33,11 @@ import numpy as np
 
 
 def _per_call(function, repeat, rounds=5):
-    """Median over ``rounds`` of the mean time (s) of ``repeat`` calls."""
+    """
+    Return the best over ``rounds`` of the mean time (s) of ``repeat`` calls.
+
+    The best round is the one least disturbed by other work on a shared machine.
+    """
     function()
     times = []
     for _ in range(rounds):
@@ -41,7 +45,7 @@ def _per_call(function, repeat, rounds=5):
         for _ in range(repeat):
             function()
         times.append((time.perf_counter() - start) / repeat)
-    return float(np.median(times))
+    return float(np.min(times))
 
 
 def _row(case, value, unit, baseline=None, target=None):
