@@ -116,3 +116,10 @@ def test_unknown_message_type_error_lists_the_known_ones():
         message_class('sensor_msgs/msg/PointCloud2')
     with pytest.raises(ValueError, match='pkg/msg/Type'):
         message_class('JointState')
+
+
+def test_image_data_takes_the_one_copy_bytes_path():
+    from katana_sm.ros.msg.sensor_msgs import IMAGE_FAST_PATH
+    image = SAMPLES['sensor_msgs/msg/Image'][1]
+    assert IMAGE_FAST_PATH, 'cyclonedds internals changed: Image.data falls back to a list'
+    assert isinstance(type(image).deserialize(image.serialize()).data, bytes)
