@@ -22,6 +22,13 @@ package_name = 'katana_sm'
 # Only executables that exist are listed here; a test checks each one imports.
 console_scripts = [
     'katana-sm = katana_sm.cli:main',
+    'arm_sim = katana_sm.nodes.arm_sim:main',
+    'babbling = katana_sm.nodes.babbling:main',
+    'as_controller = katana_sm.nodes.as_controller:main',
+    'dsm_controller = katana_sm.nodes.dsm_controller:main',
+    'rl_controller = katana_sm.nodes.rl_controller:main',
+    'reaching_task = katana_sm.nodes.reaching_task:main',
+    'metrics_recorder = katana_sm.nodes.metrics_recorder:main',
 ]
 
 setup(
@@ -33,7 +40,9 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        ('share/' + package_name + '/urdf', glob('katana_sm/sim/urdf/*.urdf')),
     ],
+    package_data={'katana_sm.sim': ['urdf/*.urdf']},
     install_requires=[
         'setuptools',
         'numpy>=1.24',
@@ -46,7 +55,7 @@ setup(
         'test': ['pytest>=7', 'pytest-timeout>=2', 'flake8>=6', 'flake8-quotes>=3',
                  'flake8-import-order>=0.18', 'flake8-builtins>=2',
                  'flake8-comprehensions>=3', 'pydocstyle>=6'],
-        'dds': ['cyclonedds>=0.10.5', 'rosbags>=0.10'],
+        'dds': ['cyclonedds>=11.0', 'rosbags>=0.10'],
         'sim': ['pybullet>=3.2.5', 'opencv-python-headless>=4.8'],
     },
     zip_safe=True,

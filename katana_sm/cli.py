@@ -17,6 +17,7 @@ The ``katana-sm`` command line.
 
 ``katana-sm reproduce toy --out DIR [--seed S] [--set key=value ...]``
 ``katana-sm reproduce katana --seeds N --out DIR [--set key=value ...]``
+``katana-sm launch paper|demo [--params FILE] [--seed S] [--out DIR]``
 ``katana-sm demo --out DIR``: the main job on the embedded defaults.
 """
 
@@ -79,12 +80,20 @@ def cmd_reproduce(args):
 
 def cmd_demo(args):
     """Run the main job on the embedded defaults."""
-    args.set = []
-    args.experiment = 'toy'
-    toy_out = os.path.join(args.out, 'toy')
-    report, paths = _reproduce_toy(argparse.Namespace(**{**vars(args), 'out': toy_out}))
-    _print_report(report, paths, toy_out)
-    return 0
+    from katana_sm.experiments import demo
+    return demo.main(args.out, seed=args.seed, progress=not args.quiet)
+
+
+def cmd_launch(args):
+    """Start a node graph on the DDS backend until it is done or Ctrl-C/SIGTERM."""
+    from katana_sm import graphs
+    os.makedirs(args.out, exist_ok=True)
+    specs = graphs.graph(args.graph, params_files=tuple(args.params),
+                         csv_path=os.path.join(args.out, 'metrics.csv'), seed=args.seed)
+    env = {'ROS_DOMAIN_ID': str(args.domain_id)} if args.domain_id is not None else None
+    code = graphs.run_graph(specs, env=env)
+    print('recorder rows in ' + os.path.join(os.path.abspath(args.out), 'metrics.csv'))
+    return 0 if code in (0, None) else 1
 
 
 def build_parser():
@@ -105,6 +114,16 @@ def build_parser():
     rep.add_argument('--vision', default=None, help='katana: truth or camera')
     rep.add_argument('--quiet', action='store_true', help='no progress bar')
     rep.set_defaults(func=cmd_reproduce)
+
+    lau = sub.add_parser('launch', help='start a node graph on the Cyclone DDS backend')
+    lau.add_argument('graph', choices=('paper', 'demo'))
+    lau.add_argument('--params', action='append', default=[], metavar='FILE',
+                     help="ROS 2 parameter file applied after the graph's own")
+    lau.add_argument('--seed', type=int, default=None)
+    lau.add_argument('--out', default='results/graph', help='where the recorder writes')
+    lau.add_argument('--domain-id', type=int, default=None,
+                     help="ROS_DOMAIN_ID (default: the environment's)")
+    lau.set_defaults(func=cmd_launch)
 
     demo = sub.add_parser('demo', help='run the main job on the embedded defaults')
     demo.add_argument('--out', default='results', help='output directory')

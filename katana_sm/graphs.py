@@ -82,3 +82,58 @@ def graph(name, params_files=(), csv_path=None, seed=None):
     if name == 'demo':
         return paper_graph((config_file('demo'),) + tuple(params_files), csv_path, seed)
     raise ValueError(f"unknown graph {name!r}; known: 'paper', 'demo'")
+
+
+def demo_protocol():
+    """
+    Return the harness overrides equal to ``config/demo.yaml``'s reaching task.
+
+    One source for the shortened protocol: the demo graph reads the file as
+    parameters, and the harness run it is compared with reads the same values.
+    """
+    from katana_sm.ros.params import load_params_file
+
+    values = {}
+    for name in ('paper', 'demo'):
+        values.update(load_params_file(config_file(name), '/reaching_task'))
+    overrides = {k: v for k, v in values.items()
+                 if k.split('.')[0] in ('steps', 'seed', 'eval', 'tool', 'babble', 'arm')}
+    if overrides.get('tool.target_scale') == 0.0:
+        overrides['tool.target_scale'] = None
+    return overrides
+
+
+def run_graph(specs, env=None, until='katana_sm.nodes.reaching_task', timeout_s=None,
+              grace_s=5.0, log=None):
+    """
+    Start a graph, wait until the node ``until`` exits (or Ctrl-C/SIGTERM), stop all.
+
+    :return: the exit code of ``until`` (None if it was stopped from outside).
+    """
+    import signal
+    import time
+
+    from katana_sm.ros.launcher import Launcher
+
+    launcher = Launcher(specs, env=env, grace_s=grace_s, log=log)
+    stop = {'now': False}
+
+    def on_signal(signum, frame):
+        stop['now'] = True
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    launcher.start()
+    watched = [p for s, p in launcher.processes if s.module == until]
+    started = time.monotonic()
+    try:
+        while not stop['now'] and launcher.alive():
+            if watched and watched[0].poll() is not None:
+                break
+            if timeout_s is not None and time.monotonic() - started > timeout_s:
+                break
+            time.sleep(0.1)
+    finally:
+        launcher.shutdown()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    return watched[0].returncode if watched else None

@@ -1,0 +1,22 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Stand-in for ROS 2's ``launch``: records what a launch file declares (tests only)."""
+
+
+class LaunchDescription:
+    """A list of entities, as ``launch.LaunchDescription`` holds them."""
+
+    def __init__(self, initial_entities=None):
+        self.entities = list(initial_entities or [])
