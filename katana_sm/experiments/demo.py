@@ -20,7 +20,8 @@
    ``config/demo.yaml``) as processes on the DDS backend, on loopback;
 3. the lock-step harness on the same protocol and seed (figures 7 and 8);
 4. one table: each evaluation's mean reaching error per model, from the graph's
-   recorder and from the harness, and whether they agree.
+   recorder and from the harness, and whether they agree;
+5. a rendered camera frame with the tracker's detections drawn.
 """
 
 import csv
@@ -110,6 +111,18 @@ def markdown(table, graph_wall, harness_wall):
     return '\n'.join(lines) + '\n'
 
 
+def vision_figures(out_dir, seed):
+    """Write a rendered camera frame with the tracker's detections drawn (seen, rejected)."""
+    from katana_sm.vision.draw import save_detection_figure
+
+    paths = []
+    for want in ('seen', 'rejected'):
+        path = os.path.join(out_dir, f'vision_detections_{want}.png')
+        save_detection_figure(path, seed=seed, want=want)
+        paths.append(path)
+    return paths
+
+
 def main(out_dir, seed=0, progress=True):
     """Run the demo; return 0 if AS and DSM agree between graph and harness."""
     from katana_sm.experiments import toy
@@ -130,6 +143,7 @@ def main(out_dir, seed=0, progress=True):
     print('# Reaching error per evaluation: node graph (DDS) vs lock-step harness\n')
     print(text)
     figures = [p for p in toy_paths + list(summary['files']) if str(p).endswith('.png')]
+    figures += vision_figures(out_dir, seed)
     print('figures:')
     for path in figures:
         print('  ' + str(path))
