@@ -43,6 +43,7 @@ class MetricsRecorder(Node):
         super().__init__('metrics_recorder')
         p = self.declare_parameters({'arms': ['/as', '/dsm', '/rl'],
                                      'csv_path': 'metrics.csv'})
+        self.check_parameters()  # before csv_path is truncated: a typo must not cost results
         self.params = p
         self.arms = [a.rstrip('/') for a in p['arms']]
         self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
