@@ -1,0 +1,474 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``katana-sm analyze BAG --out DIR``: the reaching metrics and figures, recomputed from a bag.
+
+The bag (ours, or one ``ros2 bag record`` made of the same topics) must hold
+``/experiment/events`` and, for each arm, ``<arm>/hand_position`` and
+``<arm>/metrics``. Its messages are replayed in the order the recorder received
+them into the live recorder's own :class:`katana_sm.core.recorder.StopRecorder`,
+through the same edge functions as :mod:`katana_sm.nodes.metrics_recorder`, so
+the rows are the live recorder's rows. Written to ``DIR``: ``metrics.csv`` (the live
+recorder's columns), ``summary.json`` (the form of ``katana-sm reproduce katana``,
+one run, the models the bag has), ``summary.md`` and figures 7a, 7b, 8a, 8b.
+
+A bag without a needed topic, or whose topic has another message type (or another
+definition of it: its type hash differs from Jazzy's), is refused with an
+:class:`AnalysisError` naming it. A damaged bag is analysed as far as it can be read,
+and the summary's ``warnings`` say what was left out.
+"""
+
+import argparse
+import csv
+import json
+import os
+import sys
+import time
+
+from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
+from katana_sm.core.recorder import StopRecorder
+from katana_sm.nodes._edge import BadMessage, read_diagnostics, read_point, stamp_ns
+from katana_sm.nodes.metrics_recorder import CSV_FIELDS
+from katana_sm.ros.bag_read import BagError, open_bag
+import numpy as np
+
+EVENTS_TOPIC = '/experiment/events'
+#: The arms of the paper's graph (``metrics_recorder``'s default ``arms``).
+DEFAULT_ARMS = ('/as', '/dsm', '/rl')
+EVENTS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+HAND_TYPE = 'geometry_msgs/msg/PointStamped'
+METRICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+
+
+class AnalysisError(RuntimeError):
+    """A bag cannot be analysed (missing topic, foreign type, nothing to measure)."""
+
+
+def needed_topics(arms=DEFAULT_ARMS):
+    """Return ``{topic: message type}`` the analysis needs."""
+    topics = {EVENTS_TOPIC: EVENTS_TYPE}
+    for arm in arms:
+        arm = arm.rstrip('/')
+        topics[arm + '/hand_position'] = HAND_TYPE
+        topics[arm + '/metrics'] = METRICS_TYPE
+    return topics
+
+
+def _typestore():
+    from rosbags.typesys import get_typestore, Stores
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def check_topics(bag, arms=DEFAULT_ARMS, store=None):
+    """
+    Refuse a bag that lacks a needed topic or carries another type on one.
+
+    :raises AnalysisError: naming the topic and the type (and hashes when they differ).
+    """
+    store = store or _typestore()
+    for topic, wanted in needed_topics(arms).items():
+        found = bag.topics.get(topic)
+        if found is None:
+            have = ', '.join(sorted(bag.topics)) or 'no topic at all'
+            raise AnalysisError(f'{bag.path}: the bag has no topic {topic} ({wanted}), which '
+                                f'the analysis needs; it has: {have}')
+        if found.msgtype != wanted:
+            carried = found.msgtype or 'an unnamed type'
+            raise AnalysisError(f'{bag.path}: topic {topic} carries {carried}, not {wanted}: '
+                                'refused (its messages are not of the type katana_sm reads)')
+        ours = store.hash_rihs01(wanted)
+        if found.type_hash and found.type_hash != ours:
+            raise AnalysisError(f'{bag.path}: topic {topic} carries {found.msgtype} with type '
+                                f'hash {found.type_hash}, but the Jazzy definition katana_sm uses '
+                                f'has {ours}: a different {found.msgtype}, refused')
+
+
+class Replay:
+    """
+    What :class:`katana_sm.nodes.metrics_recorder.MetricsRecorder` does with its messages.
+
+    The same callbacks, the same :class:`StopRecorder`, the same model naming; fed from
+    a bag instead of DDS.
+
+    :param arms: arm namespaces, e.g. ``('/as', '/dsm', '/rl')``.
+    """
+
+    def __init__(self, arms=DEFAULT_ARMS):
+        self.arms = [a.rstrip('/') for a in arms]
+        self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
+        self.recorder = StopRecorder(self.arms)
+        self.rows = []
+        self.dropped = []
+        self.open_evaluation = None
+
+    def on_hand(self, arm, msg):
+        try:
+            self.recorder.hand(arm, stamp_ns(msg.header), read_point(msg, 'hand_position'))
+        except BadMessage as err:
+            self.dropped.append(f'a malformed hand_position of {arm}: {err}')
+
+    def on_metrics(self, arm, msg):
+        for name, values in read_diagnostics(msg).items():
+            if 'neurons' in values:
+                self.models[arm] = name
+                self.recorder.neurons(arm, int(values['neurons']))
+
+    def on_event(self, msg):
+        events = read_diagnostics(msg).get('reaching_task')
+        if not events:
+            return
+        kind = events.get('event')
+        try:
+            if kind == 'start':
+                self.recorder.start(int(events['step']), events['tool'] == 'True')
+                self.open_evaluation = (int(events['step']), events['tool'] == 'True')
+            elif kind == 'stop':
+                target = np.array([float(events[k]) for k in ('x', 'y', 'z')])
+                self.recorder.stop(int(events['stamp_ns']), target)
+            elif kind == 'end':
+                rows = self.recorder.end()
+                for row in rows:
+                    row['model'] = self.models.get(row['model'], row['model'])
+                self.rows.extend(rows)
+                self.open_evaluation = None
+        except (KeyError, ValueError) as err:
+            self.dropped.append(f'a malformed event {events}: {err}')
+
+
+def replay(bag, arms=DEFAULT_ARMS, store=None):
+    """
+    Replay a bag's events, hands and metrics; return ``(rows, warnings)``.
+
+    ``rows`` are the live recorder's rows (plus ``errors_m``, every stop's error).
+    """
+    store = store or _typestore()
+    topics = needed_topics(arms)
+    handlers = {}
+    state = Replay(arms)
+    handlers[EVENTS_TOPIC] = state.on_event
+    for arm in state.arms:
+        handlers[arm + '/hand_position'] = lambda m, arm=arm: state.on_hand(arm, m)
+        handlers[arm + '/metrics'] = lambda m, arm=arm: state.on_metrics(arm, m)
+    undecodable = {}
+    for topic, _, data in bag.messages(topics):
+        try:
+            msg = store.deserialize_cdr(data, topics[topic])
+        except Exception:  # a damaged payload: rosbags raises assorted errors
+            undecodable[topic] = undecodable.get(topic, 0) + 1
+            continue
+        handlers[topic](msg)
+    warnings = list(bag.warnings)
+    for topic, count in sorted(undecodable.items()):
+        warnings.append(f'{count} message(s) on {topic} could not be decoded: skipped')
+    if state.dropped:
+        warnings.append(f'{len(state.dropped)} malformed message(s) dropped, the first: '
+                        f'{state.dropped[0]}')
+    if state.open_evaluation is not None:
+        step, tool = state.open_evaluation
+        warnings.append(f'the evaluation at step {step}{" with the tool" if tool else ""} '
+                        'has no end in the bag: left out (the recording stopped during it)')
+    return state.rows, warnings
+
+
+# -- the summary, in reproduce's form -------------------------------------------------------------
+
+
+def _stats(errors, within_m):
+    if not len(errors):
+        return {'mean': None, 'median': None, 'p90': None, 'within': None}
+    return error_stats(errors, within_m)
+
+
+def run_summary(rows, within_m, recovery_factor):
+    """
+    Return the headline numbers per model, as ``katana.seed_summary`` does for a seed.
+
+    ``before_tool`` is the last evaluation without the tool, ``after_tool`` the first
+    with it, ``final`` the last.
+    """
+    models = list(dict.fromkeys(r['model'] for r in rows))
+    out = {}
+    for name in models:
+        evs = [r for r in rows if r['model'] == name]
+        plain = [r for r in evs if not r['tool']]
+        tooled = [r for r in evs if r['tool']]
+        before = plain[-1] if plain else None
+        after = tooled[0] if tooled else None
+        final = evs[-1]
+        row = {}
+        for phase, ev in (('before_tool', before), ('after_tool', after), ('final', final)):
+            stats = _stats(ev['errors_m'] if ev is not None else [], within_m)
+            row[f'error_{phase}_m'] = stats['mean']
+            row[f'median_{phase}_m'] = stats['median']
+            row[f'p90_{phase}_m'] = stats['p90']
+            row[f'within_{phase}'] = stats['within']
+        reference = row['error_before_tool_m']
+        scored = [r for r in tooled if r['mean_m'] is not None]
+        if scored and reference is not None:
+            row['recovery_steps'] = recovery_steps(
+                [r['step'] for r in scored], [r['mean_m'] for r in scored], tooled[0]['step'],
+                reference, recovery_factor)
+        else:
+            row['recovery_steps'] = None
+        row['neurons_before_tool'] = before['neurons'] if before is not None else None
+        row['neurons_final'] = final['neurons']
+        out[name] = row
+    return out
+
+
+def summarise(rows, bag, arms, within_m, recovery_factor, warnings, wall_time_s):
+    """Return ``summary.json``'s content: ``reproduce``'s keys, for the one run in the bag."""
+    from katana_sm.experiments.katana_figures import SUMMARY_KEYS
+
+    per_run = run_summary(rows, within_m, recovery_factor)
+    models = {}
+    for name, values in per_run.items():
+        models[name] = {key: mean_spread([values[key]]) for key in SUMMARY_KEYS}
+        models[name]['recovered_seeds'] = int(values['recovery_steps'] is not None)
+    tooled = [r['step'] for r in rows if r['tool']]
+    return {
+        'experiment': 'katana',
+        'source': 'bag',
+        'bag': os.path.abspath(bag.path),
+        'storage': bag.storage,
+        'seeds': [],  # a bag does not say which seed the graph ran
+        'protocol': 'continuous',
+        'measure': None,
+        'models': models,
+        'per_seed': {'bag': per_run},
+        'wall_time_s': float(wall_time_s),
+        'seed_wall_time_s': [],
+        'target_scale': [],
+        'babbling_blocked_steps': [],
+        'config': {'arms': list(arms),
+                   'eval': {'within_m': within_m, 'recovery_factor': recovery_factor},
+                   'tool': {'at_step': tooled[0] if tooled else None}},
+        'evaluations': [{k: r[k] for k in CSV_FIELDS + ('errors_m',)} for r in rows],
+        'messages': {name: t.count for name, t in sorted(bag.topics.items())},
+        'warnings': list(warnings),
+    }
+
+
+def _mm(value, digits=1):
+    return 'n/a' if value is None else f'{1000 * value:.{digits}f}'
+
+
+def table_markdown(rows):
+    """Return the per-evaluation rows as a Markdown table (errors in mm)."""
+    lines = ['| step | tool | model | stops | missing | neurons | mean (mm) | median (mm) | '
+             'p90 (mm) |', '|---|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        lines.append(f"| {r['step']} | {'yes' if r['tool'] else 'no'} | {r['model']} | "
+                     f"{r['stops']} | {r['missing']} | {r['neurons']} | {_mm(r['mean_m'], 3)} | "
+                     f"{_mm(r['median_m'], 3)} | {_mm(r['p90_m'], 3)} |")
+    return '\n'.join(lines)
+
+
+def summary_markdown(summary, rows):
+    """Return ``summary.md``: the headline table and every evaluation."""
+    lines = ['# Katana node graph: metrics recomputed from a bag', '',
+             f"Bag `{summary['bag']}` ({summary['storage']}); "
+             f"{sum(summary['messages'].values())} messages read.", '',
+             '| model | error before tool (mm) | right after tool (mm) | final (mm) | '
+             'recovery (steps) | neurons before tool | neurons final |',
+             '|---|---|---|---|---|---|---|']
+    for name, m in summary['per_seed']['bag'].items():
+        recovery = 'never' if m['recovery_steps'] is None else str(m['recovery_steps'])
+        lines.append(f"| {name} | {_mm(m['error_before_tool_m'])} | "
+                     f"{_mm(m['error_after_tool_m'])} | {_mm(m['error_final_m'])} | {recovery} | "
+                     f"{m['neurons_before_tool']} | {m['neurons_final']} |")
+    lines += ['', 'Every evaluation (per-stop errors, as the live recorder reports them):', '',
+              table_markdown(rows), '']
+    if summary['warnings']:
+        lines += ['Warnings:', ''] + [f'- {w}' for w in summary['warnings']] + ['']
+    return '\n'.join(lines)
+
+
+def write_csv(rows, path):
+    """Write the rows with the live recorder's columns and number formatting."""
+    with open(path, 'w', newline='', encoding='utf-8') as stream:
+        writer = csv.writer(stream)
+        writer.writerow(CSV_FIELDS)
+        for row in rows:
+            writer.writerow([row[k] for k in CSV_FIELDS])
+
+
+def write_figures(rows, out_dir, tool_step):
+    """Write figures 7a, 7b, 8a and 8b of the run; return their paths."""
+    from katana_sm.experiments.plotting import COLOURS, figure, save
+
+    models = list(dict.fromkeys(r['model'] for r in rows))
+
+    def series(name, tool, key):
+        picked = [r for r in rows if r['model'] == name and r['tool'] == tool and
+                  r[key] is not None]
+        return (np.array([r['step'] for r in picked], dtype=float),
+                np.array([r[key] for r in picked], dtype=float),
+                np.array([r['neurons'] for r in picked], dtype=float))
+
+    paths = []
+    fig, ax = figure(figsize=(7, 4))
+    for name in models:
+        steps, errors, _ = series(name, False, 'mean_m')
+        ax.plot(steps, 1000 * errors, '-o', markersize=3, color=COLOURS.get(name), label=name)
+    ax.set_yscale('log')
+    ax.set_xlabel('babbling step')
+    ax.set_ylabel('mean reaching error (mm)')
+    ax.set_title('7a) reaching error during development (from a bag)', fontsize=9)
+    ax.legend()
+    paths.append(os.path.join(out_dir, 'fig7a.png'))
+    save(fig, paths[-1])
+
+    fig, ax = figure(figsize=(7, 4))
+    if tool_step is not None:
+        for name in models:
+            s0, e0, _ = series(name, False, 'mean_m')
+            s1, e1, _ = series(name, True, 'mean_m')
+            ax.plot(np.concatenate([s0, s1]) - tool_step, 1000 * np.concatenate([e0, e1]),
+                    '-o', markersize=3, color=COLOURS.get(name), label=name)
+        ax.axvline(0, color='gray', linewidth=0.8)
+        ax.set_yscale('log')
+        ax.set_xlabel(f'babbling steps after the tool (added at step {tool_step})')
+        ax.set_ylabel('mean reaching error (mm)')
+        ax.legend()
+    else:
+        ax.text(0.5, 0.5, 'no tool in this run', ha='center', transform=ax.transAxes)
+    ax.set_title('7b) reaching error when the tool is added (from a bag)', fontsize=9)
+    paths.append(os.path.join(out_dir, 'fig7b.png'))
+    save(fig, paths[-1])
+
+    fig, ax = figure(figsize=(7, 4))
+    for name in models:
+        for tool in (False, True):
+            steps, _, neurons = series(name, tool, 'mean_m')
+            if len(steps):
+                ax.plot(steps, neurons, '-' if not tool else '--', color=COLOURS.get(name),
+                        label=None if tool else name)
+    if tool_step is not None:
+        ax.axvline(tool_step, color='gray', linewidth=0.8)
+    ax.set_xlabel('babbling step')
+    ax.set_ylabel('recruited neurons')
+    ax.set_title('8a) recruited neurons (from a bag)', fontsize=9)
+    ax.legend()
+    paths.append(os.path.join(out_dir, 'fig8a.png'))
+    save(fig, paths[-1])
+
+    fig, ax = figure(figsize=(7, 4))
+    for name in models:
+        for tool in (False, True):
+            _, errors, neurons = series(name, tool, 'mean_m')
+            if len(errors):
+                ax.plot(neurons, 1000 * errors, '--' if tool else '-o', markersize=3,
+                        color=COLOURS.get(name),
+                        label=f'{name}, with the tool' if tool else name)
+    ax.set_xscale('symlog', linthresh=10)
+    ax.set_yscale('log')
+    ax.set_xlabel('recruited neurons')
+    ax.set_ylabel('mean reaching error (mm)')
+    ax.set_title('8b) reaching error against recruited neurons (from a bag)', fontsize=9)
+    ax.legend()
+    paths.append(os.path.join(out_dir, 'fig8b.png'))
+    save(fig, paths[-1])
+    return paths
+
+
+def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None,
+            figures=True):
+    """
+    Recompute the reaching metrics of a recorded run and write them to ``out_dir``.
+
+    :param bag: a bag directory or storage file.
+    :param arms: the arm namespaces the graph ran.
+    :param within_m: the distance that counts as reached (default: the harness's 5 mm).
+    :param recovery_factor: recovery threshold (default: the harness's 1.5).
+    :param figures: also write figures 7a, 7b, 8a, 8b.
+    :return: the summary (also ``summary.json``), with ``rows`` and ``files``.
+    :raises AnalysisError: for a missing topic, a foreign type or no evaluation.
+    :raises BagError: for a bag that cannot be read at all.
+    """
+    from katana_sm.experiments.katana import EvalConfig
+
+    started = time.perf_counter()
+    defaults = EvalConfig()
+    within_m = defaults.within_m if within_m is None else float(within_m)
+    recovery_factor = defaults.recovery_factor if recovery_factor is None \
+        else float(recovery_factor)
+    store = _typestore()
+    with open_bag(bag) as opened:
+        check_topics(opened, arms, store)
+        rows, warnings = replay(opened, arms, store)
+        if not rows:
+            raise AnalysisError(f'{opened.path}: no complete evaluation in the bag (no start '
+                                f'and end events on {EVENTS_TOPIC})'
+                                + (f'; {"; ".join(warnings)}' if warnings else ''))
+        summary = summarise(rows, opened, arms, within_m, recovery_factor, warnings,
+                            time.perf_counter() - started)
+    os.makedirs(out_dir, exist_ok=True)
+    files = []
+    path = os.path.join(out_dir, 'metrics.csv')
+    write_csv(rows, path)
+    files.append(path)
+    if figures:
+        files += write_figures(rows, out_dir, summary['config']['tool']['at_step'])
+    path = os.path.join(out_dir, 'summary.json')
+    with open(path, 'w', encoding='utf-8') as stream:
+        json.dump(summary, stream, indent=2)
+    files.append(path)
+    path = os.path.join(out_dir, 'summary.md')
+    with open(path, 'w', encoding='utf-8') as stream:
+        stream.write(summary_markdown(summary, rows))
+    files.append(path)
+    summary['files'] = files
+    summary['rows'] = rows
+    return summary
+
+
+# -- command line ---------------------------------------------------------------------------------
+
+
+def add_analyze_arguments(parser):
+    """Add ``analyze``'s arguments to an argparse parser (for ``katana-sm analyze``)."""
+    parser.add_argument('bag', help='bag directory (or .mcap / .db3 file)')
+    parser.add_argument('--out', required=True, help='output directory')
+    parser.add_argument('--arms', nargs='+', default=list(DEFAULT_ARMS), metavar='NS',
+                        help='arm namespaces (default: /as /dsm /rl)')
+    parser.add_argument('--no-figures', action='store_true', help='write no figures')
+    return parser
+
+
+def run_analyze(args):
+    """Run ``analyze`` from parsed arguments; print the table; return the exit code."""
+    try:
+        summary = analyze(args.bag, args.out, arms=args.arms, figures=not args.no_figures)
+    except (AnalysisError, BagError, OSError) as err:
+        print(f'katana-sm analyze: error: {err}', file=sys.stderr)
+        return 2
+    for warning in summary['warnings']:
+        print(f'katana-sm analyze: warning: {warning}', file=sys.stderr)
+    print(table_markdown(summary['rows']))
+    print('all outputs in ' + os.path.abspath(args.out))
+    return 0
+
+
+def analyze_main(argv=None):
+    """``katana-sm analyze BAG --out DIR [--arms NS ...] [--no-figures]``."""
+    parser = add_analyze_arguments(argparse.ArgumentParser(
+        prog='katana-sm analyze',
+        description='Recompute the reaching metrics and figures from a rosbag2 bag.'))
+    return run_analyze(parser.parse_args(argv))
+
+
+if __name__ == '__main__':
+    sys.exit(analyze_main())

@@ -1,0 +1,252 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``katana-sm analyze`` on bags written here with plain rosbags: numbers and refusals."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+from katana_sm.experiments.analyze import AnalysisError, analyze, analyze_main
+from katana_sm.ros.bag_read import BagError, open_bag
+import numpy as np
+import pytest
+from test_bag_support import diagnostics, ROOT, STORE, synthetic_run, write_bag
+
+
+@pytest.fixture(scope='module')
+def run():
+    return synthetic_run()
+
+
+def event_indices(messages, kind):
+    """Return the indices of the ``kind`` events (start, stop, end) in ``messages``."""
+    out = []
+    for i, (topic, _, data) in enumerate(messages):
+        if topic == '/experiment/events':
+            msg = STORE.deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray')
+            if {kv.key: kv.value for kv in msg.status[0].values}['event'] == kind:
+                out.append(i)
+    return out
+
+
+def by_key(rows):
+    return {(r['step'], r['tool'], r['model']): r for r in rows}
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_the_error_at_every_stop_is_the_hand_to_target_distance(tmp_path, run, storage):
+    messages, expected = run
+    bag = write_bag(tmp_path / 'bag', messages, storage)
+    summary = analyze(bag, tmp_path / 'out', figures=False)
+    rows = by_key(summary['rows'])
+    assert set(rows) == {(e['step'], e['tool'], e['model']) for e in expected}
+    for e in expected:
+        row = rows[(e['step'], e['tool'], e['model'])]
+        assert row['errors_m'] == pytest.approx(e['errors_m'], abs=1e-15)
+        assert row['mean_m'] == pytest.approx(np.mean(e['errors_m']), abs=1e-15)
+        assert row['p90_m'] == pytest.approx(np.percentile(e['errors_m'], 90), abs=1e-15)
+        # The neurons are those reported before the evaluation started.
+        assert (row['neurons'], row['stops'], row['missing']) == (e['neurons'], 4, 0)
+    assert summary['warnings'] == []
+
+
+def test_the_summary_has_reproduces_form_with_before_after_and_final(tmp_path, run):
+    messages, expected = run
+    summary = analyze(write_bag(tmp_path / 'bag', messages), tmp_path / 'out')
+    with open(tmp_path / 'out' / 'summary.json', encoding='utf-8') as stream:
+        written = json.load(stream)
+    for key in ('experiment', 'seeds', 'protocol', 'measure', 'models', 'per_seed',
+                'wall_time_s', 'config'):
+        assert key in written, key
+    assert set(written['models']) == {'AS', 'DSM', 'RL'}
+    exp = by_key(expected)
+    for model in ('AS', 'DSM', 'RL'):
+        cell = written['models'][model]
+        assert cell['error_before_tool_m']['mean'] == pytest.approx(
+            np.mean(exp[(100, False, model)]['errors_m']), abs=1e-15)
+        assert cell['error_after_tool_m']['mean'] == pytest.approx(
+            np.mean(exp[(100, True, model)]['errors_m']), abs=1e-15)
+        assert cell['error_final_m']['mean'] == pytest.approx(
+            np.mean(exp[(200, True, model)]['errors_m']), abs=1e-15)
+        assert cell['neurons_before_tool']['mean'] == exp[(100, False, model)]['neurons']
+        assert cell['neurons_final']['mean'] == exp[(200, True, model)]['neurons']
+        assert cell['error_before_tool_m']['count'] == 1
+    # Errors shrink with each evaluation here, so every model is back within 1.5x its
+    # error before the tool at the first evaluation with it: 0 steps after the tool.
+    assert written['per_seed']['bag']['DSM']['recovery_steps'] == 0
+    assert written['config']['tool']['at_step'] == 100
+    names = sorted(os.listdir(tmp_path / 'out'))
+    assert names == ['fig7a.png', 'fig7b.png', 'fig8a.png', 'fig8b.png', 'metrics.csv',
+                     'summary.json', 'summary.md']
+    assert summary['files']
+
+
+def test_a_bag_from_another_recorder_without_type_hashes_and_compressed_chunks_is_read(
+        tmp_path, run):
+    messages, _ = run
+    ours = analyze(write_bag(tmp_path / 'ours', messages), tmp_path / 'a', figures=False)
+    # Metadata version 8 (no type hash, QoS as a YAML string) and zstd-compressed chunks.
+    theirs = analyze(write_bag(tmp_path / 'theirs', messages, version=8, compressed=True),
+                     tmp_path / 'b', figures=False)
+    assert [r['mean_m'] for r in theirs['rows']] == [r['mean_m'] for r in ours['rows']]
+    assert theirs['warnings'] == []
+
+
+def test_a_bag_without_a_needed_topic_is_an_error_naming_the_topic(tmp_path, run):
+    messages, _ = run
+    kept = [m for m in messages if m[0] != '/dsm/hand_position']
+    with pytest.raises(AnalysisError, match='no topic /dsm/hand_position'):
+        analyze(write_bag(tmp_path / 'bag', kept), tmp_path / 'out')
+
+
+def test_a_topic_of_another_message_type_is_refused_naming_the_type(tmp_path, run):
+    messages, _ = run
+    text = STORE.types['std_msgs/msg/String'](data='start')
+    foreign = [(t, s, STORE.serialize_cdr(text, 'std_msgs/msg/String')
+                if t == '/experiment/events' else d) for t, s, d in messages]
+    bag = write_bag(tmp_path / 'bag', foreign, types={'/experiment/events': 'std_msgs/msg/String'})
+    with pytest.raises(AnalysisError, match=r'/experiment/events carries std_msgs/msg/String'):
+        analyze(bag, tmp_path / 'out')
+
+
+def test_a_type_of_the_same_name_but_another_definition_is_refused_naming_its_hash(
+        tmp_path, run):
+    messages, _ = run
+    other = 'RIHS01_' + '0' * 64
+    bag = write_bag(tmp_path / 'bag', messages, hashes={
+        '/as/hand_position': ('float32 x\nfloat32 y\n', other)})
+    with pytest.raises(AnalysisError, match=f'geometry_msgs/msg/PointStamped with type hash '
+                                            f'{other}'):
+        analyze(bag, tmp_path / 'out')
+
+
+def test_a_bag_with_no_complete_evaluation_is_an_error_saying_so(tmp_path, run):
+    messages, _ = run
+    cut = messages[:event_indices(messages, 'start')[0] + 4]
+    with pytest.raises(AnalysisError, match='no complete evaluation'):
+        analyze(write_bag(tmp_path / 'bag', cut), tmp_path / 'out')
+
+
+@pytest.mark.parametrize('keep_metadata', [True, False])
+def test_a_truncated_mcap_bag_is_analysed_as_far_as_it_goes_with_a_warning(
+        tmp_path, run, keep_metadata):
+    messages, _ = run
+    full = analyze(write_bag(tmp_path / 'full', messages), tmp_path / 'a', figures=False)
+    # A bag with small chunks, cut inside its last evaluations (as a crash would).
+    from katana_sm.ros import bag as bag_module
+    from rosbags.rosbag2 import StoragePlugin
+    writer = bag_module._writer_class()(tmp_path / 'cut', version=9,
+                                        storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    conns = {}
+    for i, (topic, stamp, data) in enumerate(messages):
+        if topic not in conns:
+            msgtype = ('geometry_msgs/msg/PointStamped' if topic.endswith('hand_position')
+                       else 'diagnostic_msgs/msg/DiagnosticArray')
+            conns[topic] = writer.add_connection(topic, msgtype, typestore=STORE)
+        writer.write(conns[topic], stamp, data)
+        if i % 10 == 9:
+            bag_module._flush(writer)
+    writer.close()
+    mcap = tmp_path / 'cut' / 'cut.mcap'
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[:int(len(data) * 0.7)])
+    if not keep_metadata:
+        os.remove(tmp_path / 'cut' / 'metadata.yaml')
+    partial = analyze(tmp_path / 'cut', tmp_path / 'b', figures=False)
+    assert partial['warnings'], 'a cut bag must say so'
+    assert any('ends inside' in w for w in partial['warnings']), partial['warnings']
+    kept = [(r['step'], r['tool'], r['model']) for r in partial['rows']]
+    assert 0 < len(kept) < len(full['rows'])
+    # What is kept is exactly what the whole bag gives for those evaluations.
+    whole = by_key(full['rows'])
+    for row in partial['rows']:
+        assert row['errors_m'] == whole[(row['step'], row['tool'], row['model'])]['errors_m']
+
+
+def test_a_recording_cut_during_an_evaluation_leaves_it_out_with_a_warning(tmp_path, run):
+    messages, _ = run
+    ends = event_indices(messages, 'end')
+    summary = analyze(write_bag(tmp_path / 'bag', messages[:ends[1] + 5]), tmp_path / 'out',
+                      figures=False)
+    assert {r['step'] for r in summary['rows']} == {0, 100}
+    assert any('has no end in the bag' in w for w in summary['warnings']), summary['warnings']
+
+
+def test_an_undecodable_message_is_skipped_with_a_warning(tmp_path, run):
+    messages, _ = run
+    i = next(i for i, m in enumerate(messages) if m[0] == '/as/metrics')
+    broken = list(messages)
+    broken[i] = (messages[i][0], messages[i][1], b'\x00\x01\x00\x00\xff\xff')
+    summary = analyze(write_bag(tmp_path / 'bag', broken), tmp_path / 'out', figures=False)
+    assert any('/as/metrics could not be decoded' in w for w in summary['warnings'])
+
+
+def test_a_corrupt_or_absent_bag_is_a_clear_error_and_never_a_traceback(tmp_path, capsys,
+                                                                        run):
+    garbage = tmp_path / 'garbage'
+    garbage.mkdir()
+    (garbage / 'metadata.yaml').write_text('rosbag2_bagfile_information: [1, 2\n')
+    (garbage / 'garbage.mcap').write_bytes(os.urandom(4096))
+    bad_db = tmp_path / 'bad_db'
+    bad_db.mkdir()
+    (bad_db / 'bad_db.db3').write_bytes(b'SQLite format 3\x00' + os.urandom(2048))
+    empty = tmp_path / 'empty'
+    empty.mkdir()
+    cases = {garbage: 'not an MCAP file', bad_db: 'not a readable SQLite bag',
+             empty: 'not a rosbag2 bag', tmp_path / 'nowhere': 'no such bag'}
+    for path, reason in cases.items():
+        with pytest.raises(BagError, match=reason):
+            open_bag(path)
+        assert analyze_main([str(path), '--out', str(tmp_path / 'out')]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith('katana-sm analyze: error: ') and str(path) in err, err
+        assert reason in err
+    # And through the command line as a user runs it: one line, no traceback.
+    done = subprocess.run([sys.executable, '-m', 'katana_sm.experiments.analyze',
+                           str(garbage), '--out', str(tmp_path / 'out')],
+                          capture_output=True, text=True, timeout=60,
+                          env=dict(os.environ, PYTHONPATH=ROOT))
+    assert done.returncode == 2
+    assert 'Traceback' not in done.stderr and 'not an MCAP file' in done.stderr
+
+
+def test_the_command_prints_the_table_and_the_warnings(tmp_path, capsys, run):
+    messages, _ = run
+    bag = write_bag(tmp_path / 'bag', messages[:event_indices(messages, 'start')[1] + 2])
+    assert analyze_main([str(bag), '--out', str(tmp_path / 'out'), '--no-figures']) == 0
+    out, err = capsys.readouterr()
+    assert '| 0 | no | AS | 4 | 0 | 0 |' in out
+    assert 'warning: the evaluation at step 100 has no end' in err
+
+
+def test_a_single_mcap_file_without_its_directory_is_read(tmp_path, run):
+    messages, _ = run
+    bag = write_bag(tmp_path / 'bag', messages)
+    alone = tmp_path / 'alone.mcap'
+    shutil.copy(bag / 'bag.mcap', alone)
+    summary = analyze(alone, tmp_path / 'out', figures=False)
+    assert len(summary['rows']) == 12
+
+
+def test_events_and_hands_of_unknown_arms_are_ignored(tmp_path, run):
+    messages, _ = run
+    extra = [('/other/metrics', 1, diagnostics(1, 'X', {'neurons': 5}))]
+    summary = analyze(write_bag(tmp_path / 'bag', extra + messages, types={
+        '/other/metrics': 'diagnostic_msgs/msg/DiagnosticArray'}), tmp_path / 'out',
+        arms=('/as', '/rl'), figures=False)
+    assert {r['model'] for r in summary['rows']} == {'AS', 'RL'}

@@ -1,0 +1,148 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``katana-sm record`` as a process: bytes as sent, nothing lost when busy, clean stops.
+
+The recorder (``python -m katana_sm.ros.bag``) and a publisher run as child processes
+on this run's loopback domain. The publisher sends numbered messages in bursts as
+fast as it can, so a bag that holds ``0 .. n-1`` without a gap lost nothing.
+"""
+
+import re
+import signal
+import time
+
+from katana_sm.ros.bag import record_main
+from katana_sm.ros.bag_read import open_bag
+import pytest
+from test_bag_support import PUBLISHER, read_log, start, stop, STORE
+
+pytestmark = pytest.mark.timeout(90)
+
+COUNT = '/bag_test/count'
+POINT = '/bag_test/point'
+
+
+def recorder(tmp_path, storage, *extra):
+    log = tmp_path / 'recorder.log'
+    process = start(['-m', 'katana_sm.ros.bag', '-o', str(tmp_path / 'bag'), '--storage',
+                     storage, '--progress-s', '0.2', *extra, COUNT, POINT], log)
+    return process, log
+
+
+def publisher(tmp_path, total, burst=2000):
+    script = tmp_path / 'publisher.py'
+    script.write_text(PUBLISHER)
+    log = tmp_path / 'publisher.log'
+    return start([str(script), str(total), str(burst)], log), log
+
+
+def wait_for(predicate, timeout_s, what):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f'timed out waiting for {what}')
+
+
+def recorded_counts(log):
+    return [int(n) for n in re.findall(r'recorded (\d+) messages', read_log(log))]
+
+
+def numbers(bag_path):
+    """Return the numbers on the count topic, in bag order, and the bag's warnings."""
+    with open_bag(bag_path) as opened:
+        values = [int(STORE.deserialize_cdr(data, 'std_msgs/msg/String').data)
+                  for _, _, data in opened.messages([COUNT])]
+        return values, list(opened.warnings), opened
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_sigterm_mid_run_leaves_a_bag_that_opens_with_every_message_counted_before_it(
+        tmp_path, storage):
+    rec, rec_log = recorder(tmp_path, storage)
+    pub, pub_log = publisher(tmp_path, total=10**7)
+    try:
+        wait_for(lambda: any(n >= 20000 for n in recorded_counts(rec_log)), 45,
+                 'the recorder to count 20000 messages')
+        counted = recorded_counts(rec_log)[-1]
+        code = stop(rec, signal.SIGTERM)
+    finally:
+        stop(pub)
+        stop(rec, signal.SIGKILL)
+    log = read_log(rec_log)
+    assert code == 0, log
+    closed = int(re.search(r'closed: (\d+) messages', log).group(1))
+    values, warnings, opened = numbers(tmp_path / 'bag')
+    assert warnings == []  # opened as a complete bag, not a salvaged one
+    # Nothing lost between the first and the last, nothing lost of what was counted.
+    assert values == list(range(len(values)))
+    assert len(values) + opened.topics[POINT].count == closed >= counted
+
+
+def test_a_recorder_killed_outright_leaves_a_bag_readable_up_to_its_last_flush(tmp_path):
+    rec, rec_log = recorder(tmp_path, 'mcap', '--flush-s', '0.2')
+    pub, pub_log = publisher(tmp_path, total=10**7)
+    try:
+        wait_for(lambda: any(n >= 10000 for n in recorded_counts(rec_log)), 45,
+                 'the recorder to count 10000 messages')
+        counted = recorded_counts(rec_log)[-1]
+        stop(rec, signal.SIGKILL)
+    finally:
+        stop(pub)
+    assert not (tmp_path / 'bag' / 'metadata.yaml').exists()  # it never closed the bag
+    values, warnings, opened = numbers(tmp_path / 'bag')
+    assert warnings, 'a salvaged bag must say so'
+    assert values == list(range(len(values)))
+    # What a progress line counted had been flushed to disk before the line was printed.
+    assert len(values) + opened.topics[POINT].count >= counted
+
+
+def test_the_bag_holds_the_bytes_the_publisher_sent_and_only_the_topics_asked_for(tmp_path):
+    rec, rec_log = recorder(tmp_path, 'mcap')
+    pub, pub_log = publisher(tmp_path, total=6000, burst=1000)
+    try:
+        wait_for(lambda: 'done' in read_log(pub_log), 45, 'the publisher to finish')
+        wait_for(lambda: any(n >= 6006 for n in recorded_counts(rec_log)), 20,
+                 'the recorder to count every message')
+        code = stop(rec, signal.SIGINT)
+    finally:
+        stop(pub)
+        stop(rec, signal.SIGKILL)
+    assert code == 0, read_log(rec_log)
+    sent = [bytes.fromhex(h) for h in re.findall(r'point ([0-9a-f]+)', read_log(pub_log))]
+    with open_bag(tmp_path / 'bag') as opened:
+        assert sorted(opened.topics) == [COUNT, POINT]  # not /bag_test/other
+        stored = [data for _, _, data in opened.messages([POINT])]
+    assert stored == sent and len(sent) == 6
+    # The same bytes rosbags' Jazzy serialiser makes of the same message.
+    first = STORE.deserialize_cdr(stored[0], 'geometry_msgs/msg/PointStamped')
+    assert (first.point.x, first.point.y, first.header.frame_id) == (500.0, -1.25, 'base_link')
+    assert bytes(STORE.serialize_cdr(first, 'geometry_msgs/msg/PointStamped')) == stored[0]
+
+
+def test_record_refuses_an_existing_bag_a_bad_storage_and_a_bad_topic(tmp_path, capsys):
+    existing = tmp_path / 'bag'
+    existing.mkdir()
+    assert record_main(['-o', str(existing)]) == 2
+    assert f'{existing}: exists already' in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        record_main(['-o', str(tmp_path / 'new'), '--storage', 'rosbag1'])
+    assert "invalid choice: 'rosbag1'" in capsys.readouterr().err
+    assert record_main(['-o', str(tmp_path / 'new'), '/ok', 'not a topic']) == 2
+    assert "'not a topic'" in capsys.readouterr().err
+    assert not (tmp_path / 'new').exists()
