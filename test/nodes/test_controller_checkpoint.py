@@ -1,0 +1,96 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""A controller saves its model on a schedule and at shutdown, and starts again from it."""
+
+import os
+import re
+
+from katana_sm.core.checkpoint import load_checkpoint, save_checkpoint
+from katana_sm.core.katana import katana_space
+from katana_sm.core.models import build_model
+from nodes_support import diagnostics
+import pytest
+
+# Child processes are involved: fail rather than hang if one never answers.
+pytestmark = pytest.mark.timeout(150)
+
+
+def dsm_metrics(messages):
+    return [diagnostics(m)['DSM'] for _, m in messages]
+
+
+def test_a_dsm_controller_restarted_from_its_checkpoint_has_its_neurons_back(
+        start_node, probe, tmp_path):
+    checkpoint = tmp_path / 'dsm.npz'
+    controller = {'mode': 'realtime', 'checkpoint': str(checkpoint),
+                  'checkpoint_period_s': 1.0, 'metrics_period_s': 0.2}
+    start_node('katana_sm.nodes.arm_sim', namespace='/arm', parameters={'mode': 'realtime'})
+    ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                      parameters=controller, remaps=(('babble_commands', '/babble_commands'),))
+    babbling = start_node('katana_sm.nodes.babbling',
+                          parameters={'mode': 'realtime', 'rate_hz': 100.0, 'arms': ['/arm']})
+    metrics = probe.listen('diagnostic_msgs/msg/DiagnosticArray', '/arm/metrics')
+    phase = probe.publisher('std_msgs/msg/String', '/experiment/phase')
+    probe.publish_matched(phase, probe.message('std_msgs/msg/String', data='babble'), count=3)
+
+    # A few hundred babbling steps, and the periodic save happens while it runs.
+    assert probe.spin_until(
+        lambda: metrics and int(dsm_metrics(metrics)[-1]['babble_steps']) >= 300, 60.0), \
+        ctrl.log()
+    assert probe.spin_until(checkpoint.exists, 10.0)
+    assert ctrl.alive()
+
+    # Babbling stops, so learning does; the count the controller reports is then final.
+    babbling.stop()
+    since = len(metrics)
+    assert probe.spin_until(lambda: len(metrics) >= since + 3, 10.0)
+    last = dsm_metrics(metrics)[-3:]
+    assert len({m['babble_steps'] for m in last}) == 1, last
+    neurons = int(last[-1]['neurons'])
+    assert neurons > 0
+
+    os.unlink(checkpoint)  # what is there now comes from the save at shutdown
+    assert ctrl.stop() == 0, ctrl.log()
+    assert checkpoint.exists()
+    assert load_checkpoint(checkpoint, expected_model='DSM').n_neurons == neurons
+
+    since = len(metrics)
+    again = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                       parameters=controller)
+    assert probe.spin_until(lambda: len(metrics) > since, 30.0), again.log()
+    assert int(dsm_metrics(metrics)[-1]['neurons']) == neurons
+    assert re.search(rf'DSM restored from {re.escape(str(checkpoint))} \({neurons} neurons\)',
+                     again.log()), again.log()
+
+
+@pytest.mark.parametrize('content, reason', [
+    (b'not a checkpoint at all', 'not a readable .npz file'),
+    ('AS', "holds model 'AS', expected 'DSM'"),
+], ids=['corrupt', 'other_model'])
+def test_a_dsm_controller_given_a_bad_checkpoint_exits_at_start_naming_the_file(
+        start_node, tmp_path, content, reason):
+    checkpoint = tmp_path / 'bad.npz'
+    if isinstance(content, bytes):
+        checkpoint.write_bytes(content)
+    else:
+        save_checkpoint(checkpoint, build_model(content, katana_space()))
+    before = checkpoint.read_bytes()
+    ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                      parameters={'checkpoint': str(checkpoint)})
+    assert ctrl.wait(timeout_s=60.0) != 0
+    log = ctrl.log()
+    assert str(checkpoint) in log and reason in log, log
+    # The refused file is left as it was (no save at shutdown over it).
+    assert checkpoint.read_bytes() == before
