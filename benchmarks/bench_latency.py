@@ -1,0 +1,391 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+joint_states -> command latency through a DSM controller with 10^4 neurons per layer.
+
+A DSM model is filled with 10^4 prototypes per layer along a random walk of the
+Katana (laws: the true Jacobian columns there), saved as a checkpoint, and a
+``dsm_controller`` process starts from it in real time, phase ``reach``. This
+process plays the arm at 100 Hz: each period it sends a target, a hand position and
+then a ``joint_states``, and times how long the controller's command takes to come
+back (write of ``joint_states`` to the command taken here). Beside it, in the same
+run and at the same 100 Hz:
+
+- the raw DDS round trip: a ``JointState`` to an echo process on raw Cyclone DDS and
+  back (our types, QoS and loopback configuration), the baseline;
+- the same through an echo *node* on our DDS backend (``joint_states`` in, a
+  Float64MultiArray on the command topic out), i.e. everything but the model;
+- the model's own cycle in this process (``ControllerCore.step`` in ``reach``).
+
+All processes use a domain id private to this run and the loopback configuration.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
+from cyclonedds.domain import Domain, DomainParticipant
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+from katana_sm.core.babbling import RandomBabbling
+from katana_sm.core.checkpoint import save_checkpoint
+from katana_sm.core.controller import ControllerCore
+from katana_sm.core.dsm import DynamicSensoryMotor
+from katana_sm.core.katana import JOINT_NAMES, KatanaArm
+from katana_sm.experiments.katana import KatanaExperimentConfig
+from katana_sm.ros import dds_config
+from katana_sm.ros.backend_dds import endpoint_qos
+from katana_sm.ros.interface import Node, run as run_node
+from katana_sm.ros.launcher import NodeSpec
+from katana_sm.ros.msg.geometry_msgs import PointStamped
+from katana_sm.ros.msg.sensor_msgs import JointState
+from katana_sm.ros.msg.std_msgs import Float64MultiArray, Header, String
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+NAMESPACE = '/bench'
+NEURONS_PER_LAYER = 10_000
+RATE_HZ = 100.0
+#: Offset from bench_dds's and the tests' domain ids, so runs in one session never meet.
+DOMAIN_OFFSET = 33
+#: A reachable target in front of the arm (m, base_link).
+TARGET_M = (0.35, 0.10, 0.30)
+
+
+def _row(case, value, unit='ms', baseline=None, target=None):
+    return {'benchmark': 'latency', 'case': case, 'value': value, 'unit': unit,
+            'baseline': baseline, 'target': target}
+
+
+# -- the model ------------------------------------------------------------------------
+
+
+def build_model(neurons_per_layer=NEURONS_PER_LAYER, seed=0):
+    """
+    Return a DSM whose every layer holds ``neurons_per_layer`` prototypes along a walk.
+
+    The laws are the true Jacobian columns at the prototypes (normalised units per
+    step), so the model reaches sensibly and its winner search is the real one.
+    """
+    arm = KatanaArm()
+    config = KatanaExperimentConfig()
+    model = DynamicSensoryMotor(arm.space, config.dsm)
+    babbling = RandomBabbling(arm.space, np.random.default_rng(seed), config.babble)
+    theta = arm.mid_posture()
+    walk = np.empty((neurons_per_layer, arm.n_joints))
+    for k in range(neurons_per_layer):
+        walk[k] = theta
+        theta = arm.step(theta, babbling.command(theta))
+    jacobians = arm.jacobian(walk)  # (k, m, n) in m per rad
+    state = model.state_dict()
+    for i in range(arm.n_joints):
+        state[f'layer{i}/prototypes'] = arm.space.normalise_joints(walk)
+        state[f'layer{i}/laws'] = jacobians[:, :, i] * arm.space.step / arm.space.sensor_scale
+    return DynamicSensoryMotor.from_state_dict(state)
+
+
+def model_cycle_ms(model, count):
+    """
+    Time ``count`` reach cycles of the model in this process.
+
+    :return: ``(wall_ms, cpu_ms)``; CPU time (this thread's) tells the model's own cost
+        from the time other processes took the core away.
+    """
+    core = ControllerCore(model)
+    core.set_phase('reach')
+    arm = KatanaArm()
+    rng = np.random.default_rng(1)
+    postures = arm.clamp(arm.mid_posture() + rng.uniform(-0.5, 0.5, (count + 20, 4)))
+    wall, cpu = [], []
+    for theta in postures:
+        hand = arm.forward(theta)
+        start, start_cpu = time.perf_counter_ns(), time.thread_time_ns()
+        core.step(theta, hand, x_target=np.asarray(TARGET_M))
+        cpu.append((time.thread_time_ns() - start_cpu) * 1e-6)
+        wall.append((time.perf_counter_ns() - start) * 1e-6)
+    return np.array(wall[20:]), np.array(cpu[20:])
+
+
+# -- the echoes -----------------------------------------------------------------------
+
+
+class EchoNode(Node):
+    """On our backend: every ``joint_states`` goes back as positions on the command topic."""
+
+    def __init__(self):
+        super().__init__('latency_echo')
+        self.pub = self.create_publisher('std_msgs/msg/Float64MultiArray',
+                                         'forward_velocity_controller/commands')
+        self.create_subscription('sensor_msgs/msg/JointState', 'joint_states', self.on_state)
+
+    def on_state(self, msg):
+        self.pub.publish(Float64MultiArray(data=list(msg.position)))
+
+
+def raw_echo_main():
+    """Raw Cyclone DDS: every JointState on ``bench/ping`` goes back on ``bench/pong``."""
+    domain_id = dds_config.domain_id()
+    domain = Domain(domain_id, dds_config.config_xml())  # noqa: F841 (keeps it alive)
+    participant = DomainParticipant(domain_id)
+    qos = endpoint_qos(JointState, 10, True)
+    reader = DataReader(participant, Topic(participant, 'rt/bench/ping', JointState), qos=qos)
+    writer = DataWriter(participant, Topic(participant, 'rt/bench/pong', JointState), qos=qos)
+    waitset = WaitSet(participant)
+    waitset.attach(ReadCondition(reader, SampleState.NotRead | ViewState.Any | InstanceState.Any))
+    while True:
+        waitset.wait(duration(seconds=1))
+        for sample in reader.take(N=10):
+            if sample.header.frame_id == 'stop':
+                return 0
+            writer.write(sample)
+
+
+# -- this process's side -------------------------------------------------------------
+
+
+class Side:
+    """This process's participant: writers and the reader of the answers."""
+
+    def __init__(self):
+        self.domain_id = dds_config.domain_id()
+        self.domain = Domain(self.domain_id, dds_config.config_xml())
+        self.participant = DomainParticipant(self.domain_id)
+        self.entities = []
+
+    def writer(self, topic, cls):
+        writer = DataWriter(self.participant, Topic(self.participant, 'rt' + topic, cls),
+                            qos=endpoint_qos(cls, 10, True))
+        self.entities.append(writer)
+        return writer
+
+    def reader(self, topic, cls):
+        reader = DataReader(self.participant, Topic(self.participant, 'rt' + topic, cls),
+                            qos=endpoint_qos(cls, 10, True))
+        waitset = WaitSet(self.participant)
+        waitset.attach(ReadCondition(reader, SampleState.NotRead | ViewState.Any |
+                                     InstanceState.Any))
+        self.entities += [reader, waitset]
+        return reader, waitset
+
+    def close(self):
+        # Explicitly, so that a later Domain of the same id in this process can be made.
+        for entity in reversed(self.entities + [self.participant, self.domain]):
+            entity.__del__()
+
+
+def _wait_matched(writer, process, reader=None, timeout_s=60.0):
+    """Wait until the peer reads ``writer`` (and writes to ``reader``, if given)."""
+    end = time.monotonic() + timeout_s
+    while not writer.get_matched_subscriptions() or (
+            reader is not None and not reader.get_matched_publications()):
+        if time.monotonic() > end or process.poll() is not None:
+            raise RuntimeError('the peer process never matched')
+        time.sleep(0.02)
+
+
+def paced_latencies_ms(send, reader, waitset, seconds, prepare=None, warmup=50,
+                       timeout_s=0.2):
+    """
+    Every 1/RATE_HZ s call ``send()`` and time until ``reader`` has an answer.
+
+    :param prepare: called after each answer (or timeout), well before the next send.
+    :return: ``(latencies_ms, lost)``; the first ``warmup`` answers are left out.
+    """
+    period = 1.0 / RATE_HZ
+    count = warmup + int(seconds * RATE_HZ)
+    times, lost = [], 0
+    next_s = time.perf_counter()
+    for k in range(count):
+        next_s += period
+        start = time.perf_counter_ns()
+        send()
+        got = []
+        end = time.perf_counter() + timeout_s
+        while not got and time.perf_counter() < end:
+            waitset.wait(duration(seconds=max(1e-4, end - time.perf_counter())))
+            got = reader.take(N=10)
+        if got:
+            if k >= warmup:
+                times.append((time.perf_counter_ns() - start) * 1e-6)
+        elif k >= warmup:
+            lost += 1
+        if prepare is not None:
+            prepare()
+        time.sleep(max(0.0, next_s - time.perf_counter()))
+        reader.take(N=10)  # a late answer must not count for the next period
+    return np.array(times), lost
+
+
+def _joint_state(names, positions):
+    msg = JointState(name=list(names), position=list(positions), velocity=[0.0] * 4,
+                     effort=[])
+    ns = time.time_ns()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 10**9, ns % 10**9
+    return msg
+
+
+def measure_raw(env, seconds, log):
+    echo = subprocess.Popen([sys.executable, '-m', 'benchmarks.bench_latency', '--raw-echo'],
+                            env=env, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+    side = Side()
+    try:
+        ping = side.writer('/bench/ping', JointState)
+        reader, waitset = side.reader('/bench/pong', JointState)
+        _wait_matched(ping, echo, reader)
+        theta = KatanaArm().mid_posture()
+        result = paced_latencies_ms(lambda: ping.write(_joint_state(JOINT_NAMES, theta)),
+                                    reader, waitset, seconds)
+        ping.write(JointState(header=Header(frame_id='stop')))
+        return result
+    finally:
+        try:
+            echo.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            echo.kill()
+            echo.wait()
+        side.close()
+
+
+def measure_node(spec, env, seconds, log, reach=False):
+    """Time joint_states -> command through the node ``spec`` (a controller if ``reach``)."""
+    node = subprocess.Popen(spec.command(), env=env, cwd=ROOT, stdout=log,
+                            stderr=subprocess.STDOUT, process_group=0)
+    side = Side()
+    try:
+        states = side.writer(NAMESPACE + '/joint_states', JointState)
+        hand = side.writer(NAMESPACE + '/hand_position', PointStamped)
+        target = side.writer('/target_position', PointStamped)
+        phase = side.writer('/experiment/phase', String)
+        reader, waitset = side.reader(NAMESPACE + '/forward_velocity_controller/commands',
+                                      Float64MultiArray)
+        _wait_matched(states, node, reader)
+        arm = KatanaArm()
+        theta = arm.mid_posture()
+        x_hand = arm.forward(theta)
+        if reach:
+            for writer in (hand, target, phase):
+                _wait_matched(writer, node)
+            phase.write(String(data='reach'))
+
+        def prepare():
+            # The period's target and hand go out early: the cycle then starts on the
+            # joint_states alone (a controller in reach cycles on a new state once it
+            # has a new target), which is the latency asked for.
+            stamp = time.time_ns()
+            for writer, xyz in ((target, TARGET_M), (hand, x_hand)):
+                msg = PointStamped()
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 10**9)
+                msg.header.frame_id = 'base_link'
+                msg.point.x, msg.point.y, msg.point.z = (float(v) for v in xyz)
+                writer.write(msg)
+
+        if reach:
+            prepare()
+        return paced_latencies_ms(lambda: states.write(_joint_state(JOINT_NAMES, theta)),
+                                  reader, waitset, seconds, prepare if reach else None)
+    finally:
+        try:
+            os.killpg(node.pid, signal.SIGINT)
+            node.wait(timeout=30)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            node.kill()
+            node.wait()
+        side.close()
+
+
+def _child_env(domain_id):
+    env = dict(os.environ)
+    env.pop(dds_config.RANGE_ENV, None)
+    env.update(PYTHONPATH=ROOT, KATANA_SM_BACKEND='dds', ROS_DOMAIN_ID=str(domain_id),
+               CYCLONEDDS_URI=dds_config.LOCALHOST_XML)
+    return env
+
+
+def _stats(case, times, lost, baseline=None, targets=(None, None)):
+    rows = [_row(f'{case}, p50', float(np.median(times)),
+                 baseline=None if baseline is None else float(np.median(baseline)),
+                 target=targets[0]),
+            _row(f'{case}, p99', float(np.percentile(times, 99)),
+                 baseline=None if baseline is None else float(np.percentile(baseline, 99)),
+                 target=targets[1])]
+    if lost:
+        rows.append(_row(f'{case}, unanswered', lost, unit='periods'))
+    return rows
+
+
+def run(quick=False):
+    seconds = 2.0 if quick else 6.0
+    domain_id = 100 + (os.getpid() + DOMAIN_OFFSET) % (dds_config.MAX_DOMAIN_ID - 100 + 1)
+    saved = {k: os.environ.get(k) for k in (dds_config.DOMAIN_ID_ENV, dds_config.RANGE_ENV)}
+    os.environ[dds_config.DOMAIN_ID_ENV] = str(domain_id)
+    os.environ.pop(dds_config.RANGE_ENV, None)
+    env = _child_env(domain_id)
+    load = os.getloadavg()[0]
+    try:
+        with tempfile.TemporaryDirectory(prefix='bench_latency_') as tmp:
+            started = time.perf_counter()
+            model = build_model()
+            build_s = time.perf_counter() - started
+            checkpoint = os.path.join(tmp, 'dsm.npz')
+            save_checkpoint(checkpoint, model)
+            compute, compute_cpu = model_cycle_ms(model, 200 if quick else 1000)
+            with open(os.path.join(tmp, 'children.log'), 'wb') as log:
+                raw, raw_lost = measure_raw(env, seconds, log)
+                echo = NodeSpec('benchmarks.bench_latency', namespace=NAMESPACE)
+                node, node_lost = measure_node(echo, env, seconds, log)
+                controller = NodeSpec(
+                    'katana_sm.nodes.dsm_controller', namespace=NAMESPACE,
+                    parameters=(('mode', 'realtime'), ('checkpoint', checkpoint),
+                                ('checkpoint_period_s', 1e5)))
+                ctrl, ctrl_lost = measure_node(controller, env, seconds, log, reach=True)
+            if not len(ctrl):
+                with open(os.path.join(tmp, 'children.log')) as stream:
+                    raise RuntimeError('the controller never answered:\n' + stream.read())
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+    neurons = f'DSM {model.n_neurons // 1000}k neurons ({NEURONS_PER_LAYER} per layer)'
+    rows = _stats(f'joint_states -> command, {neurons}, 100 Hz', ctrl, ctrl_lost, raw,
+                  ('<= 1', '<= 5'))
+    rows += _stats('joint_states -> command, echo node on our DDS backend', node, node_lost,
+                   raw)
+    rows += _stats('raw DDS JointState round trip, 2 processes, 100 Hz', raw, raw_lost)
+    rows += _stats(f'model cycle in process (reach, {neurons})', compute, 0)
+    rows += _stats('the same, CPU time of the thread', compute_cpu, 0)
+    rows.append(_row('load average (1 min) at start, cores', f'{load:.2f} / {os.cpu_count()}',
+                     unit=''))
+    rows.append(_row(f'build {neurons} along a random walk', build_s, unit='s'))
+    return rows
+
+
+def main(args=None):
+    """Run the echo node (``python -m katana_sm.ros.launcher benchmarks.bench_latency``)."""
+    run_node(EchoNode, args)
+
+
+if __name__ == '__main__':
+    if '--raw-echo' in sys.argv:
+        sys.exit(raw_echo_main())
+    for row in run(quick='--quick' in sys.argv):
+        print(row)
