@@ -146,3 +146,27 @@ def test_record_refuses_an_existing_bag_a_bad_storage_and_a_bad_topic(tmp_path, 
     assert record_main(['-o', str(tmp_path / 'new'), '/ok', 'not a topic']) == 2
     assert "'not a topic'" in capsys.readouterr().err
     assert not (tmp_path / 'new').exists()
+
+
+def test_a_publishers_qos_is_stored_as_jazzy_reports_a_discovered_endpoint():
+    from cyclonedds.qos import Policy, Qos
+    from cyclonedds.util import duration
+    from katana_sm.ros.bag import announced_type_hash, offered_qos
+    from rosbags.rosbag2.metadata import dump_qos_v9
+
+    qos = Qos(Policy.Reliability.BestEffort, Policy.Durability.TransientLocal,
+              Policy.History.KeepLast(5), Policy.Deadline(duration(seconds=2.5)),
+              Policy.Liveliness.ManualByTopic(lease_duration=duration(seconds=1)),
+              Policy.Userdata(b'typehash=RIHS01_abc;other=1;'))
+    assert dump_qos_v9([offered_qos(qos)]) == [{
+        'history': 'keep_last', 'depth': 5, 'reliability': 'best_effort',
+        'durability': 'transient_local', 'deadline': {'sec': 2, 'nsec': 500000000},
+        'lifespan': {'sec': 9223372036, 'nsec': 854775807}, 'liveliness': 'manual_by_topic',
+        'liveliness_lease_duration': {'sec': 1, 'nsec': 0},
+        'avoid_ros_namespace_conventions': False}]
+    assert announced_type_hash(qos) == 'RIHS01_abc'
+    # What discovery does not say: history unknown (depth 0), DDS defaults otherwise.
+    bare = dump_qos_v9([offered_qos(Qos())])[0]
+    assert (bare['history'], bare['depth'], bare['reliability'], bare['durability'],
+            bare['liveliness']) == ('unknown', 0, 'reliable', 'volatile', 'automatic')
+    assert announced_type_hash(Qos()) == ''
