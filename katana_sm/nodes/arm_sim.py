@@ -26,9 +26,26 @@ stops (:class:`katana_sm.core.driver.ArmDriver`). As the simulator knows the
 hand, it also publishes ``hand_position`` (``geometry_msgs/PointStamped`` in
 ``base_link``), which a tracker publishes on a real set-up.
 
+``backend: kinematic`` integrates the driver itself (positions move by exactly
+the clamped command). ``backend: pybullet`` drives a physics world
+(:class:`katana_sm.sim.arms.PybulletArm`: gravity, motor torques, our own speed
+clamp) with the same driver, and films it: ``/camera/image_raw`` (``rgb8``),
+``/camera/depth/image_raw`` (``32FC1``, metres along the optical axis) and
+``/camera/camera_info`` at ``camera_rate_hz``, stamped like the joint state of
+the same instant; the target ball sits at the last point received on
+``ball_topic`` (``/target_position``). A tracker then publishes the hand, and
+``publish_hand`` (the simulator's ground truth) is usually off. The physical arm
+follows a command within its ``max_acceleration`` (rad/s^2; the world's 40 by
+default, about 2.5 periods to reach 1 rad/s), with ``physics_substeps`` steps
+per period.
+
 ``mode: lockstep`` advances one control period per command received and
 stamps messages with simulated time, so an experiment runs as fast as messages
-go round; ``mode: realtime`` integrates on a timer at ``rate_hz``.
+go round; ``mode: realtime`` integrates on a timer at ``rate_hz``. With a
+camera in a lock-step loop a controller waits for a hand the tracker may not
+see (the hand hides its marker): ``lockstep_stall_s`` > 0 then lets the arm go
+on for one period, under its last command, when nothing came that long after
+a new state; 0 (the default) waits for ever.
 
 It follows ``/experiment/phase``: entering ``reach`` puts the arm at the
 evaluation start posture (and leaving it puts the arm back where babbling left
@@ -40,8 +57,12 @@ from katana_sm.core.config import check_choice, check_range, ConfigError
 from katana_sm.core.driver import ArmDriver, CommandError
 from katana_sm.core.katana import JOINT_NAMES, KatanaArm, SPEED_LIMITS_RAD_S
 from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_point, read_array,
-                                   set_stamp)
+                                   read_point, set_stamp)
 from katana_sm.ros.interface import Node, run
+from katana_sm.sim.arms import DEFAULT_CAMERA_ORIENTATION, DEFAULT_CAMERA_POSITION
+from katana_sm.sim.arms import DEFAULT_MAX_ACCELERATION, KinematicArm
+from katana_sm.vision.geometry import pose_from_position_quaternion
+from katana_sm.vision.image import image_payload
 import numpy as np
 
 #: The default start posture: mid-range on every joint.
@@ -67,6 +88,17 @@ class ArmSim(Node):
             'velocity_controller': 'forward_velocity_controller',
             'position_controller': 'forward_position_controller',
             'trajectory_controller': 'joint_trajectory_controller',
+            'lockstep_stall_s': 0.0,
+            'physics_substeps': 2,
+            'max_acceleration': DEFAULT_MAX_ACCELERATION,
+            'camera_rate_hz': 30.0,
+            'camera_width': 320,
+            'camera_height': 240,
+            'camera_fov_deg': 60.0,
+            'camera_position': list(DEFAULT_CAMERA_POSITION),
+            'camera_orientation': list(DEFAULT_CAMERA_ORIENTATION),
+            'camera_frame_id': 'camera_color_optical_frame',
+            'ball_topic': '/target_position',
         })
         self.params = p
         self._validate(p)
@@ -77,12 +109,17 @@ class ArmSim(Node):
         self.driver = ArmDriver(self.body.space.joint_low, self.body.space.joint_high,
                                 SPEED_LIMITS_RAD_S, p['watchdog_s'], initial)
         self.dt = 1.0 / p['rate_hz']
+        self.arm = self._make_arm(p)
         self.lockstep = p['mode'] == 'lockstep'
         self.sim_ns = 0
         self.phase = None
         self._babble_posture = None
         self._tool_on = False
         self._last_activity = self.now_s()
+        self._last_state_s = self.now_s()
+        self._last_state_ns = None
+        self._last_frame_ns = None
+        self.frames = 0
 
         self.joint_pub = self.create_publisher('sensor_msgs/msg/JointState', 'joint_states')
         self.hand_pub = (self.create_publisher('geometry_msgs/msg/PointStamped', 'hand_position')
@@ -97,8 +134,20 @@ class ArmSim(Node):
                                  p['trajectory_controller'] + '/joint_trajectory',
                                  self.on_trajectory)
         self.create_subscription('std_msgs/msg/String', '/experiment/phase', self.on_phase)
+        if self.arm.has_camera:
+            self.image_pub = self.create_publisher('sensor_msgs/msg/Image', '/camera/image_raw',
+                                                   depth=2)
+            self.depth_pub = self.create_publisher('sensor_msgs/msg/Image',
+                                                   '/camera/depth/image_raw', depth=2)
+            self.info_pub = self.create_publisher('sensor_msgs/msg/CameraInfo',
+                                                  '/camera/camera_info', depth=2)
+            self.create_subscription('geometry_msgs/msg/PointStamped', p['ball_topic'],
+                                     self.on_ball)
+            self._camera_period_ns = int(round(1e9 / p['camera_rate_hz']))
         if self.lockstep:
             self.create_timer(p['idle_republish_s'], self.on_idle)
+            if p['lockstep_stall_s'] > 0:
+                self.create_timer(0.5 * p['lockstep_stall_s'], self.on_stall)
         else:
             self.create_timer(self.dt, self.on_tick)
         self.create_timer(1.0, self.publish_diagnostics)
@@ -107,12 +156,36 @@ class ArmSim(Node):
     # -- parameters ----------------------------------------------------------------------
 
     def _validate(self, p):
-        check_choice('backend', p['backend'], ('kinematic',))
+        check_choice('backend', p['backend'], ('kinematic', 'pybullet'))
         check_choice('mode', p['mode'], ('lockstep', 'realtime'))
         check_range('rate_hz', p['rate_hz'], 0.0, 10_000.0, low_open=True)
         check_range('watchdog_s', p['watchdog_s'], 0.0, 3600.0, low_open=True)
         check_range('tool_length', p['tool_length'], 0.0, 1.0)
         check_range('idle_republish_s', p['idle_republish_s'], 0.0, 60.0, low_open=True)
+        check_range('lockstep_stall_s', p['lockstep_stall_s'], 0.0, 3600.0)
+        check_range('physics_substeps', p['physics_substeps'], 1, 1000)
+        check_range('max_acceleration', p['max_acceleration'], 0.0, 1e6, low_open=True)
+        check_range('camera_rate_hz', p['camera_rate_hz'], 0.0, p['rate_hz'], low_open=True)
+        check_range('camera_width', p['camera_width'], 8, 8192)
+        check_range('camera_height', p['camera_height'], 8, 8192)
+        check_range('camera_fov_deg', p['camera_fov_deg'], 1.0, 170.0)
+        for key, size in (('camera_position', 3), ('camera_orientation', 4)):
+            values = np.asarray(p[key], dtype=float)
+            if values.shape != (size,) or not np.all(np.isfinite(values)):
+                raise ConfigError(key, f'needs {size} finite numbers, got {p[key]!r}')
+
+    def _make_arm(self, p):
+        if p['backend'] == 'kinematic':
+            return KinematicArm(self.driver)
+        from katana_sm.sim.arms import PybulletArm
+        try:
+            pose = pose_from_position_quaternion(p['camera_position'], p['camera_orientation'])
+        except ValueError as err:
+            raise ConfigError('camera_orientation', str(err)) from None
+        return PybulletArm(self.driver, self.dt, substeps=p['physics_substeps'],
+                           camera_pose=pose, width=p['camera_width'],
+                           height=p['camera_height'], vertical_fov_deg=p['camera_fov_deg'],
+                           max_acceleration=p['max_acceleration'])
 
     def _posture(self, values, key):
         values = np.asarray(values, dtype=float)
@@ -129,7 +202,7 @@ class ArmSim(Node):
     def _advance(self):
         """Advance the arm by one control period."""
         now_s = self._now_ns() * 1e-9
-        self.driver.update(now_s, self.dt)
+        self.arm.update(now_s, self.dt)
         if self.lockstep:
             self.sim_ns += int(round(self.dt * 1e9))
 
@@ -186,14 +259,15 @@ class ArmSim(Node):
         if phase == 'tool' and not self._tool_on:
             self._tool_on = True
             self.body = self.body.with_tool(self.params['tool_length'])
+            self.arm.attach_tool(self.params['tool_length'])
             self.logger.info(f'tool attached: last segment +{self.params["tool_length"]} m')
         if phase == 'reach':
-            self._babble_posture = self.driver.positions.copy()
-            self.driver.positions = self.eval_start.copy()
+            self._babble_posture = np.array(self.arm.positions(), dtype=float)
+            self.arm.move_to(self.eval_start.copy())
         elif previous == 'reach' and self._babble_posture is not None:
-            self.driver.positions = self._babble_posture
+            self.arm.move_to(self._babble_posture)
             self._babble_posture = None
-        self.driver.velocities[:] = 0.0
+        self.arm.hold(self._now_ns() * 1e-9)
         # Every phase change is answered with a new state (one period later in
         # lock-step), which tells the experiment that this arm has followed it.
         if self.lockstep:
@@ -212,25 +286,77 @@ class ArmSim(Node):
         if self.now_s() - self._last_activity >= self.params['idle_republish_s']:
             self.publish_state()
 
+    def on_stall(self):
+        # A controller waiting for a hand the camera did not see would wait for ever:
+        # time goes on, the arm under its last command, and a new frame comes.
+        if self.phase is not None and \
+                self.now_s() - self._last_state_s >= self.params['lockstep_stall_s']:
+            self._advance()
+            self.publish_state()
+
+    def on_ball(self, msg):
+        try:
+            self.arm.place_ball(read_point(msg, 'ball position'))
+        except BadMessage as err:
+            self.logger.warning(f'dropped a ball position: {err}', throttle_duration_sec=2.0)
+
     def publish_state(self):
         ns = self._now_ns()
         msg = self.message_type('sensor_msgs/msg/JointState')(
-            name=list(self.joint_names), position=self.driver.positions.tolist(),
-            velocity=self.driver.velocities.tolist(), effort=[])
+            name=list(self.joint_names), position=np.asarray(self.arm.positions()).tolist(),
+            velocity=np.asarray(self.arm.velocities()).tolist(), effort=[])
         set_stamp(msg.header, ns)
         self.joint_pub.publish(msg)
         if self.hand_pub is not None:
-            hand = self.body.forward(self.driver.positions)
-            self.hand_pub.publish(make_point(self, hand, ns, self.params['frame_id']))
+            self.hand_pub.publish(make_point(self, self.arm.hand(), ns,
+                                             self.params['frame_id']))
+        if self.arm.has_camera and (self._last_frame_ns is None or ns - self._last_frame_ns
+                                    >= self._camera_period_ns - self.dt * 5e8):
+            self.publish_frame(ns)
+        if ns != self._last_state_ns:
+            self._last_state_ns = ns
+            self._last_state_s = self.now_s()
+
+    def publish_frame(self, ns):
+        """Render the camera and publish colour, depth and camera info stamped ``ns``."""
+        rgb, depth = self.arm.render()
+        frame_id = self.params['camera_frame_id']
+        # The intrinsics first, so a tracker has them when the first images arrive.
+        info = self.arm.camera_info()
+        msg = self.message_type('sensor_msgs/msg/CameraInfo')(
+            height=info['height'], width=info['width'],
+            distortion_model=info['distortion_model'], d=info['d'], k=info['k'],
+            r=info['r'], p=info['p'])
+        set_stamp(msg.header, ns)
+        msg.header.frame_id = frame_id
+        self.info_pub.publish(msg)
+        image_cls = self.message_type('sensor_msgs/msg/Image')
+        for pub, array, encoding in ((self.image_pub, rgb, 'rgb8'),
+                                     (self.depth_pub, depth, '32FC1')):
+            height, width, step, data = image_payload(array, encoding)
+            msg = image_cls(height=height, width=width, encoding=encoding, is_bigendian=0,
+                            step=step, data=data)
+            set_stamp(msg.header, ns)
+            msg.header.frame_id = frame_id
+            pub.publish(msg)
+        self._last_frame_ns = ns
+        self.frames += 1
 
     def publish_diagnostics(self):
         self.diag_pub.publish(make_diagnostics(
             self, self._now_ns(), 'arm_sim',
             {'stopped_by_watchdog': self.driver.stopped_by_watchdog, 'tool': self._tool_on,
-             'mode': self.params['mode'], 'phase': self.phase},
+             'mode': self.params['mode'], 'phase': self.phase,
+             'backend': self.params['backend'], 'frames': self.frames},
             level=1 if self.driver.stopped_by_watchdog else 0,
             message='stopped: no command within the watchdog time'
             if self.driver.stopped_by_watchdog else 'ok'))
+
+    def destroy_node(self):
+        try:
+            self.arm.close()
+        finally:
+            super().destroy_node()
 
 
 def main(args=None):
