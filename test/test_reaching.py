@@ -153,11 +153,14 @@ def test_static_batch_matches_target_by_target_runs(arm, learned):
     same(run_static_batch(OracleBatch(oracle, 6), arm, task), run_static(oracle, arm, task))
 
 
-def test_rl_batch_with_one_arm_draws_and_adapts_as_the_model(arm, short_task):
+def test_rl_batch_arms_draw_and_adapt_as_separate_models(arm, short_task):
     config = RLConfig()
-    model = ReinforcementStrategy(arm.space, config, np.random.default_rng(9))
-    policy = RLBatch(arm.space, config, np.random.default_rng(9), 1)
-    same(run_continuous(model, arm, short_task), run_continuous_batch(policy, arm, short_task)[0])
+    models = [ReinforcementStrategy(arm.space, config, np.random.default_rng(9 + i))
+              for i in range(3)]
+    policy = RLBatch(arm.space, config, [np.random.default_rng(9 + i) for i in range(3)])
+    batched = run_continuous_batch(policy, arm, short_task)
+    for model, row in zip(models, batched):
+        same(row, run_continuous(model, arm, short_task))
 
 
 def test_evaluation_leaves_the_models_unchanged(arm, learned, short_task):

@@ -29,6 +29,12 @@ decides what the learners see there:
   step, so it never touches the limit and the learners never see a blocked
   joint (what the first trial did).
 
+:class:`GoalBabbling` (``mode='goal'``, an extension) chooses its own goals
+instead: every ``goal_every`` steps the hand position of a uniform random
+posture, reached with a model's own action selection (the learner itself),
+each joint's command replaced by the random babbling's with probability
+``goal_noise``. The step budget is the same; only where the steps go changes.
+
 All randomness comes from one seeded ``numpy.random.Generator``.
 """
 
@@ -48,12 +54,19 @@ class BabblingConfig:
     :param limit: ``push`` (push ``dwell`` blocked steps into a limit, then bounce) or
         ``turn`` (bounce before touching the limit).
     :param dwell: blocked steps pushed into a limit before bouncing (``push`` only).
+    :param mode: ``random`` (the paper's) or ``goal`` (:class:`GoalBabbling`).
+    :param goal_every: steps spent on each goal (``goal`` only).
+    :param goal_noise: probability that a joint's command is the random babbling's
+        instead of the model's (``goal`` only).
     """
 
     hold_min: int = 1
     hold_max: int = 100
     limit: str = 'push'
     dwell: int = 1
+    mode: str = 'random'
+    goal_every: int = 300
+    goal_noise: float = 0.2
 
     def __post_init__(self):
         check_range('hold_min', self.hold_min, 1, 1_000_000)
@@ -62,7 +75,10 @@ class BabblingConfig:
               f'must be >= hold_min ({self.hold_min}), got {self.hold_max}')
         check_choice('limit', self.limit, ('push', 'turn'))
         check_range('dwell', self.dwell, 0, 1_000_000)
-        for name in ('hold_min', 'hold_max', 'dwell'):
+        check_choice('mode', self.mode, ('random', 'goal'))
+        check_range('goal_every', self.goal_every, 1, 1_000_000)
+        check_range('goal_noise', self.goal_noise, 0.0, 1.0)
+        for name in ('hold_min', 'hold_max', 'dwell', 'goal_every'):
             check(name, isinstance(getattr(self, name), int), 'must be an integer')
 
 
@@ -145,3 +161,52 @@ class RandomBabbling:
             self.bounces += int(bounce.sum())
         self._remaining -= 1
         return command.copy()
+
+
+class GoalBabbling:
+    """
+    Goal babbling: reach self-chosen goals with a model's own actions, noise mixed in.
+
+    :param body: the body (``forward``, joint limits); assign :attr:`body` when it
+        changes (a tool), so goals stay reachable.
+    :param rng: a ``numpy.random.Generator`` (goals, noise and the random babbling).
+    :param config: a :class:`BabblingConfig` (``goal_every``, ``goal_noise`` and the
+        random babbling's own parameters).
+    :param policy: ``policy(theta, x_hand, x_target) -> command``, e.g. a model's ``act``.
+    """
+
+    def __init__(self, body, rng, config, policy):
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError('rng must be a numpy.random.Generator')
+        self.config = config if config is not None else BabblingConfig(mode='goal')
+        self.body = body
+        self.rng = rng
+        self.policy = policy
+        self.random = RandomBabbling(body.space, rng, self.config)
+        self.goal = None
+        self._on_goal = 0
+        #: Goals drawn so far.
+        self.goals = 0
+
+    @property
+    def blocked_steps(self):
+        return self.random.blocked_steps
+
+    @property
+    def bounces(self):
+        return self.random.bounces
+
+    def command(self, theta):
+        """Return the next command for posture ``theta`` (shape ``(n,)``)."""
+        space = self.body.space
+        if self.goal is None or self._on_goal >= self.config.goal_every:
+            posture = self.rng.uniform(space.joint_low, space.joint_high)
+            self.goal = self.body.forward(posture)
+            self._on_goal = 0
+            self.goals += 1
+        self._on_goal += 1
+        theta = np.asarray(theta, dtype=float)
+        wanted = np.asarray(self.policy(theta, self.body.forward(theta), self.goal), dtype=float)
+        noise = self.random.command(theta)
+        replace = self.rng.random(space.n_joints) < self.config.goal_noise
+        return np.where(replace, noise, wanted)

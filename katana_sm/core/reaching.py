@@ -296,9 +296,13 @@ class _Nearest:
             index[:] = np.sort(i[:, :k], axis=1)
             return index, bound
         d = np.abs(self.p[None, :, :] - q[:, None, :]).sum(axis=2)
-        order = np.argsort(d, axis=1, kind='stable')[:, :k + 1]
-        bound[:] = d[np.arange(b), order[:, k]]
-        index[:] = np.sort(order[:, :k], axis=1)
+        part = np.argpartition(d, k, axis=1)[:, :k + 1]
+        # Order the k + 1 nearest by distance, ties by index (the scan's rule).
+        dp = np.take_along_axis(d, part, axis=1)
+        order = np.lexsort((part, dp), axis=1)
+        part = np.take_along_axis(part, order, axis=1)
+        bound[:] = d[np.arange(b), part[:, k]]
+        index[:] = np.sort(part[:, :k], axis=1)
         return index, bound
 
 
@@ -367,7 +371,7 @@ class DSMBatch:
 
     stateless = True
 
-    def __init__(self, models, arms=None, k=16):
+    def __init__(self, models, arms=None, k=8):
         self.models = list(models)
         self.arms = _arm_map(len(self.models), arms)
         self.n_arms = len(self.arms)
@@ -486,23 +490,30 @@ class OracleBatch:
 
 class RLBatch:
     """
-    Batched RL: independent within-trial learners, one per arm, sharing one generator.
+    Batched RL: independent within-trial learners, one per arm.
 
-    With one arm and the same generator it draws the same numbers as
-    :class:`~katana_sm.core.reinforcement.ReinforcementStrategy`.
+    The arms are split into groups, each drawing its noise from its own generator
+    (arm by arm, in order), so a group's results do not depend on the other groups;
+    a group of one arm draws exactly what
+    :class:`~katana_sm.core.reinforcement.ReinforcementStrategy` would with the same
+    generator.
 
     :param space: the sensorimotor space.
     :param config: an :class:`~katana_sm.core.reinforcement.RLConfig`.
-    :param rng: a ``numpy.random.Generator``.
-    :param n_arms: number of arms.
+    :param rngs: a ``numpy.random.Generator`` or a list of them, one per group.
+    :param arms: group index of each arm (default one arm per generator).
     """
 
     stateless = False
 
-    def __init__(self, space, config, rng, n_arms):
-        if not isinstance(rng, np.random.Generator):
-            raise TypeError('rng must be a numpy.random.Generator')
-        self.space, self.config, self.rng, self.n_arms = space, config, rng, int(n_arms)
+    def __init__(self, space, config, rngs, arms=None):
+        rngs = [rngs] if isinstance(rngs, np.random.Generator) else list(rngs)
+        if not rngs or not all(isinstance(r, np.random.Generator) for r in rngs):
+            raise TypeError('rngs must be numpy.random.Generator objects')
+        self.space, self.config, self.rngs = space, config, rngs
+        self.arms = _arm_map(len(rngs), arms)
+        self.n_arms = len(self.arms)
+        self._groups = [np.flatnonzero(self.arms == g) for g in range(len(rngs))]
         self.reset()
 
     def reset(self):
@@ -514,6 +525,20 @@ class RLBatch:
 
     def precompute(self, points):
         """Nothing to prepare."""
+
+    def _noise(self, arms):
+        n = self.space.n_joints
+        full = len(arms) == self.n_arms and np.array_equal(arms, np.arange(self.n_arms))
+        noise = np.empty((self.n_arms if full else len(arms), n))
+        half = self.config.noise
+        if full:
+            for g, members in enumerate(self._groups):
+                if len(members):
+                    noise[members] = self.rngs[g].uniform(-half, half, (len(members), n))
+            return noise
+        for j, a in enumerate(arms):
+            noise[j] = self.rngs[self.arms[a]].uniform(-half, half, n)
+        return noise
 
     def act(self, arms, theta, x_hand, x_target, target_id):
         cfg = self.config
@@ -531,8 +556,7 @@ class RLBatch:
         self.weights[arms] += cfg.learning_rate * self._prev_command[arms] * signal[:, None]
         self._prev_progress[arms] = np.where(seen, progress, self._prev_progress[arms])
         self._prev_distance[arms] = distance
-        noise = self.rng.uniform(-cfg.noise, cfg.noise, (len(arms), self.space.n_joints))
-        u = self.weights[arms] + noise
+        u = self.weights[arms] + self._noise(arms)
         tau = cfg.threshold
         command = np.where(u > tau, 1.0, np.where(u < -tau, -1.0, 0.0))  # eq. 5
         self._prev_command[arms] = command
@@ -559,7 +583,8 @@ def batch_policy(models, arms=None, rng=None, n_arms=None):
         return DSMBatch(models, arms)
     count = n_arms if n_arms is not None else (len(arms) if arms is not None else len(models))
     if kind is ReinforcementStrategy and len(models) == 1:
-        return RLBatch(first.space, first.config, rng if rng is not None else first.rng, count)
+        return RLBatch(first.space, first.config, rng if rng is not None else first.rng,
+                       np.zeros(count, dtype=int))
     if kind is Oracle and len(models) == 1:
         return OracleBatch(first, count)
     if arms is not None:
@@ -608,8 +633,10 @@ def run_static_batch(policy, body, task):
     """
     Run the static task, one arm per target, all in lock-step (learning off).
 
-    Arms of a stateless policy whose command is all zeros have converged (the next
-    step would be the same) and are not computed again.
+    A stateless policy's command depends on the posture alone, so an arm whose posture
+    repeats is on a cycle for good: a fixed point (all-zero command) or a two-step
+    oscillation (back to the posture of two steps ago, bit for bit). Such arms are not
+    computed again; their posture at ``max_steps`` is read off the cycle, exactly.
 
     :param policy: a batch policy with ``task.n_targets`` arms; arm ``k`` reaches
         target ``k``.
@@ -619,17 +646,25 @@ def run_static_batch(policy, body, task):
     if policy.n_arms != k:
         raise ValueError(f'the policy has {policy.n_arms} arms for {k} targets')
     theta = np.repeat(task.start_posture[None, :], k, axis=0)
+    earlier = np.full_like(theta, np.nan)  # the posture before theta
     policy.reset()
     policy.precompute(task.targets)
     active = np.arange(k)
-    for _ in range(task.max_steps):
+    for step in range(1, task.max_steps + 1):
         if not len(active):
             break
         th = theta[active]
         command = policy.act(active, th, body.forward(th), task.targets[active], active)
-        theta[active] = body.step(th, command)
+        new = body.step(th, command)
+        theta[active] = new
         if policy.stateless:
-            active = active[np.any(command != 0.0, axis=1)]
+            still = np.all(command == 0.0, axis=1)
+            # Back where it was two steps ago: it swings between th and new for good.
+            swing = ~still & np.all(new == earlier[active], axis=1)
+            if (task.max_steps - step) % 2 == 1:
+                theta[active[swing]] = th[swing]
+            earlier[active] = th
+            active = active[~(still | swing)]
     return np.linalg.norm(body.forward(theta) - task.targets, axis=1)
 
 

@@ -1,0 +1,576 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The 4-DOF Katana experiment of the paper (figures 7a, 7b, 8a, 8b), over several seeds.
+
+Three arms, one per model, are driven by the same random motor babbling; AS and
+DSM learn from it, RL does not (it adapts within a trial only). Since the arms
+start from the same posture and get the same commands, they stay identical: one
+simulated arm feeds both learners. Every ``eval.every`` babbling steps each
+model reaches with learning off, on the fixed continuous task of the paper
+(``eval.protocol=continuous``) or on the static one (``static``); the oracle
+(DSM's action selection with the true Jacobian) reaches beside them. After
+``tool.at_step`` steps the tool is added to the arm (its last segment grows by
+``tool.length``), the continuous targets are scaled about the shoulder so they
+stay reachable, and babbling, learning and evaluation go on.
+
+Evaluations do not change the models, so they run on snapshots taken during
+the babbling, all snapshots of one body in one vectorised loop
+(:mod:`katana_sm.core.reaching`); the babbling resumes where it stopped, as if
+the arm had come back after each evaluation. Seeds run in parallel processes.
+"""
+
+import concurrent.futures
+import dataclasses
+import multiprocessing
+import os
+import queue as queue_module
+import time
+import typing
+
+from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
+from katana_sm.core.babbling import BabblingConfig, GoalBabbling, RandomBabbling
+from katana_sm.core.config import as_dict, check, check_choice, check_range, override
+from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
+from katana_sm.core.katana import (DEFAULT_STEP_RAD, DEFAULT_TOOL_LENGTH_M, KatanaArm,
+                                   SHOULDER_M, workspace_box)
+from katana_sm.core.metrics import error_stats
+from katana_sm.core.oracle import Oracle, OracleConfig
+from katana_sm.core.reaching import (ASBatch, DSMBatch, make_continuous_task, make_static_task,
+                                     MEASURES, OracleBatch, RLBatch, run_continuous_batch,
+                                     run_static_batch, scale_points, StaticTask)
+from katana_sm.core.reinforcement import RLConfig
+import numpy as np
+
+#: The models, in report order.
+MODELS = ('AS', 'DSM', 'RL', 'oracle')
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmConfig:
+    """
+    The simulated arm.
+
+    :param step: joint displacement per command step (rad).
+    """
+
+    step: float = DEFAULT_STEP_RAD
+
+    def __post_init__(self):
+        check_range('step', self.step, 0.0, 0.5, low_open=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class ToolConfig:
+    """
+    The tool added during the run.
+
+    :param length: length the tool adds to the last segment (m).
+    :param at_step: babbling step at which it is added (>= the run's steps: never).
+    :param target_scale: factor by which the continuous targets are scaled about the
+        shoulder with the tool; ``None`` = the ratio of the longest reaches,
+        ``(L1 + L2 + L3 + length) / (L1 + L2 + L3)``.
+    """
+
+    length: float = DEFAULT_TOOL_LENGTH_M
+    at_step: int = 21000
+    target_scale: typing.Optional[float] = None
+
+    def __post_init__(self):
+        check_range('length', self.length, 0.0, 0.5)
+        check_range('at_step', self.at_step, 0, 10 ** 9)
+        if self.target_scale is not None:
+            check_range('target_scale', self.target_scale, 0.1, 10.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class EvalConfig:
+    """
+    The no-learning evaluations.
+
+    :param every: babbling steps between evaluations (the paper's E).
+    :param protocol: ``continuous`` (the paper's task) or ``static``.
+    :param measure: ``stop_end`` (end of each stop) or ``stop_start`` (when it stops).
+    :param iterations: length of the continuous target sequence.
+    :param stops: stops of the target in it (cycles of moving then holding).
+    :param hold_fraction: share of each cycle in which the target holds still.
+    :param static_targets: targets of the static task.
+    :param static_steps: steps allowed per static target.
+    :param within_m: a reach ending within this distance counts as reached (m).
+    :param recovery_factor: recovered when the error is back within this factor of its
+        value before the tool.
+    :param explore_hold_max: longest hold of the exploration that records the continuous
+        task (its own babbling, independent of ``babble.*`` so the task stays the same
+        when the babbling under test changes).
+    :param explore_limit: what that exploration does at a limit (``push`` or ``turn``).
+    """
+
+    every: int = 1000
+    protocol: str = 'continuous'
+    measure: str = 'stop_end'
+    iterations: int = 5000
+    stops: int = 120
+    hold_fraction: float = 0.5
+    static_targets: int = 200
+    static_steps: int = 300
+    within_m: float = 0.005
+    recovery_factor: float = 1.5
+    explore_hold_max: int = 100
+    explore_limit: str = 'push'
+
+    def __post_init__(self):
+        check_range('every', self.every, 1, 10 ** 9)
+        check_choice('protocol', self.protocol, ('continuous', 'static'))
+        check_choice('measure', self.measure, MEASURES)
+        check_range('stops', self.stops, 1, 10 ** 6)
+        check_range('iterations', self.iterations, 2 * self.stops, 10 ** 8)
+        check_range('hold_fraction', self.hold_fraction, 0.0, 1.0, low_open=True,
+                    high_open=True)
+        check_range('static_targets', self.static_targets, 1, 10 ** 6)
+        check_range('static_steps', self.static_steps, 1, 10 ** 6)
+        check_range('within_m', self.within_m, 0.0, 10.0, low_open=True)
+        check_range('recovery_factor', self.recovery_factor, 1.0, 100.0)
+        check_range('explore_hold_max', self.explore_hold_max, 1, 10 ** 6)
+        check_choice('explore_limit', self.explore_limit, ('push', 'turn'))
+
+
+@dataclasses.dataclass(frozen=True)
+class OracleGroupConfig:
+    """
+    The oracle beside the models.
+
+    :param follow_dsm: use DSM's ``select``, ``respect_limits`` and ``magnitude`` (so
+        the oracle bounds DSM's own action set); otherwise the three below.
+    :param select: ``jointwise`` or ``exhaustive``.
+    :param respect_limits: never push a joint at a limit further.
+    :param magnitude: ``fixed`` or ``adaptive``.
+    """
+
+    follow_dsm: bool = True
+    select: str = 'jointwise'
+    respect_limits: bool = False
+    magnitude: str = 'fixed'
+
+    def __post_init__(self):
+        OracleConfig(self.select, self.respect_limits, self.magnitude)
+
+    def resolve(self, dsm):
+        """Return the :class:`OracleConfig` to use beside DSM's config ``dsm``."""
+        if self.follow_dsm:
+            return OracleConfig(dsm.select, dsm.respect_limits, dsm.magnitude)
+        return OracleConfig(self.select, self.respect_limits, self.magnitude)
+
+
+def _default_as():
+    # Granularity 1 - 0.99: about 1.4 cm of mean per-axis distance in the 1.4 m box.
+    return ASConfig(vigilance=0.99)
+
+
+def _default_dsm():
+    # About 4 mm of integrated prediction error per axis before a law is recruited.
+    return DSMConfig(vigilance=0.003)
+
+
+@dataclasses.dataclass(frozen=True)
+class KatanaExperimentConfig:
+    """
+    All parameters of the 4-DOF experiment; dotted names work with ``--set``.
+
+    :param seed: base seed; seed ``k`` of a run uses ``seed + k``.
+    :param steps: babbling steps in all (before and after the tool).
+    :param body: ``kinematic`` (this module's arm; ``pybullet`` is not wired here).
+    :param vision: ``truth`` (the hand position as the kinematics give it).
+    :param workers: processes running seeds in parallel.
+    """
+
+    seed: int = 0
+    steps: int = 42000
+    body: str = 'kinematic'
+    vision: str = 'truth'
+    workers: int = 2
+    arm: ArmConfig = dataclasses.field(default_factory=ArmConfig)
+    babble: BabblingConfig = dataclasses.field(default_factory=BabblingConfig)
+    tool: ToolConfig = dataclasses.field(default_factory=ToolConfig)
+    eval: EvalConfig = dataclasses.field(default_factory=EvalConfig)  # noqa: A003
+    as_: ASConfig = dataclasses.field(default_factory=_default_as)
+    dsm: DSMConfig = dataclasses.field(default_factory=_default_dsm)
+    rl: RLConfig = dataclasses.field(default_factory=RLConfig)
+    oracle: OracleGroupConfig = dataclasses.field(default_factory=OracleGroupConfig)
+
+    def __post_init__(self):
+        check_range('seed', self.seed, 0, 2 ** 63 - 1)
+        check_range('steps', self.steps, 0, 10 ** 9)
+        check_choice('body', self.body, ('kinematic', 'pybullet'))
+        check('body', self.body == 'kinematic',
+              'only the kinematic arm runs in the lock-step experiment; the pybullet world '
+              'runs in the node graph')
+        check_choice('vision', self.vision, ('truth', 'camera'))
+        check('vision', self.vision == 'truth',
+              'only the true hand position is available in the lock-step experiment')
+        check_range('workers', self.workers, 1, 256)
+
+    @property
+    def has_tool(self):
+        return self.tool.at_step <= self.steps
+
+
+def make_config(overrides=None):
+    """Return the default configuration with dotted-name ``overrides`` applied."""
+    return override(KatanaExperimentConfig(), overrides or {})
+
+
+# -- one seed -----------------------------------------------------------------------
+
+
+def _copy(model):
+    return type(model).from_state_dict(model.state_dict())
+
+
+class _Ticker:
+    """Report progress to a callback in chunks (cheap enough to call every step)."""
+
+    def __init__(self, callback, chunk=500):
+        self.callback, self.chunk, self.pending = callback, chunk, 0
+
+    def __call__(self, n=1):
+        if self.callback is None:
+            return
+        self.pending += n
+        if self.pending >= self.chunk:
+            self.callback(self.pending)
+            self.pending = 0
+
+    def flush(self):
+        if self.callback is not None and self.pending:
+            self.callback(self.pending)
+            self.pending = 0
+
+
+def work_units(config):
+    """Return the progress units of one seed (babbling steps + evaluation steps)."""
+    n_evals = config.steps // config.eval.every + 1 + (1 if config.has_tool else 0)
+    groups = 2 if config.has_tool else 1
+    if config.eval.protocol == 'continuous':
+        per_group = config.eval.iterations
+    else:
+        per_group = config.eval.static_steps
+    return config.steps + n_evals + 4 * groups * per_group
+
+
+def build_tasks(config, arm, tool_arm, rng_task, rng_static):
+    """
+    Build the reaching tasks of one seed, with and without the tool.
+
+    :return: dict with ``scale`` and the tasks ``continuous``, ``continuous_tool``,
+        ``static``, ``static_tool`` (the ``_tool`` ones are None without a tool).
+    """
+    ev = config.eval
+    scale = config.tool.target_scale
+    if scale is None:
+        scale = tool_arm.reach_m / arm.reach_m
+
+    def reachable_with_tool(point):
+        # A coarse grid of orientations: a posture it finds is exact, so an accepted
+        # point is reachable; a few reachable ones may be refused, which is harmless.
+        return tool_arm.inverse(scale_points(point, scale, SHOULDER_M), n_orientations=240)[1]
+    accept = reachable_with_tool if config.has_tool else None
+    start = arm.mid_posture()
+    explore = BabblingConfig(hold_max=ev.explore_hold_max, limit=ev.explore_limit)
+    task = make_continuous_task(arm, rng_task, ev.iterations, ev.stops, ev.hold_fraction,
+                                explore, start, accept)
+    static = make_static_task(arm, rng_static, ev.static_targets, ev.static_steps, start)
+    out = {'scale': float(scale), 'continuous': task, 'static': static,
+           'continuous_tool': None, 'static_tool': None}
+    if config.has_tool:
+        postures, ok = tool_arm.inverse(scale_points(task.stop_targets, scale, SHOULDER_M))
+        assert ok.all(), 'accepted stops must be reachable with the tool'
+        out['continuous_tool'] = task.scaled(scale, SHOULDER_M, postures)
+        out['static_tool'] = static.for_body(tool_arm)
+    return out
+
+
+def _tile(task, copies):
+    """Repeat a static task ``copies`` times (one block of arms per snapshot)."""
+    return StaticTask(np.tile(task.targets, (copies, 1)), np.tile(task.postures, (copies, 1)),
+                      task.start_posture, task.max_steps)
+
+
+def _rl_generators(seed, snapshots):
+    """One generator per evaluation, from the seed, the step and the body alone."""
+    return [np.random.default_rng([seed, 7, s['step'], int(s['tool'])]) for s in snapshots]
+
+
+def _evaluate_group(config, body, task_continuous, task_static, snapshots, seed, tick):
+    """
+    Evaluate every snapshot of one body, all models, batched.
+
+    :return: dict model -> list (one per snapshot) of per-stop (or per-target) errors.
+    """
+    ev = config.eval
+    n = len(snapshots)
+    oracle = Oracle(body, config.oracle.resolve(config.dsm))
+    out = {}
+    as_models = [s['AS'] for s in snapshots]
+    dsm_models = [s['DSM'] for s in snapshots]
+    if ev.protocol == 'continuous':
+        task = task_continuous
+        policies = {'AS': ASBatch(as_models), 'DSM': DSMBatch(dsm_models),
+                    'RL': RLBatch(body.space, config.rl, _rl_generators(seed, snapshots)),
+                    'oracle': OracleBatch(oracle, 1)}
+        for name in MODELS:
+            errors = run_continuous_batch(policies[name], body, task, ev.measure)
+            if name == 'oracle':  # it learns nothing: the same at every snapshot
+                errors = np.repeat(errors, n, axis=0)
+            out[name] = list(errors)
+            tick(ev.iterations)
+        return out
+    task = task_static
+    k = task.n_targets
+    arms = np.repeat(np.arange(n), k)
+    tiled = _tile(task, n)
+    policies = {'AS': ASBatch(as_models, arms), 'DSM': DSMBatch(dsm_models, arms),
+                'RL': RLBatch(body.space, config.rl, _rl_generators(seed, snapshots), arms),
+                'oracle': OracleBatch(oracle, k)}
+    for name in MODELS:
+        if name == 'oracle':
+            errors = np.tile(run_static_batch(policies[name], body, task), (n, 1))
+        else:
+            errors = run_static_batch(policies[name], body, tiled).reshape(n, k)
+        out[name] = list(errors)
+        tick(ev.static_steps)
+    return out
+
+
+def run_seed(config, seed_index=0, progress=None):
+    """
+    Run the protocol for one seed.
+
+    :param config: a :class:`KatanaExperimentConfig`.
+    :param seed_index: the run's seed is ``config.seed + seed_index``.
+    :param progress: optional callback ``progress(units)`` (see :func:`work_units`).
+    :return: dict with ``seed``, ``evaluations`` (list of dicts: ``step``, ``tool``,
+        ``neurons`` per model, ``errors`` per model as arrays in metres), the task
+        facts and ``wall_time_s``.
+    """
+    started = time.perf_counter()
+    tick = _Ticker(progress)
+    seed = config.seed + seed_index
+    streams = np.random.SeedSequence(seed).spawn(3)
+    rng_babble, rng_task, rng_static = (np.random.default_rng(s) for s in streams)
+    box = workspace_box(max(config.tool.length, DEFAULT_TOOL_LENGTH_M))
+    arm = KatanaArm(0.0, config.arm.step, box)
+    tool_arm = arm.with_tool(config.tool.length)
+    tasks = build_tasks(config, arm, tool_arm, rng_task, rng_static)
+    as_model = AbsoluteStrategy(arm.space, config.as_)
+    dsm = DynamicSensoryMotor(arm.space, config.dsm)
+    if config.babble.mode == 'goal':
+        babbling = GoalBabbling(arm, rng_babble, config.babble, dsm.act)
+    else:
+        babbling = RandomBabbling(arm.space, rng_babble, config.babble)
+    every = config.eval.every
+    snapshots = {False: [], True: []}
+
+    def snapshot(step, tool):
+        snapshots[tool].append({'step': step, 'tool': tool, 'AS': _copy(as_model),
+                                'DSM': _copy(dsm)})
+        tick()
+
+    body = arm
+    theta = arm.mid_posture()
+    tool_on = False
+    for step in range(config.steps + 1):
+        if config.has_tool and step == config.tool.at_step:
+            snapshot(step, False)  # the last evaluation without the tool
+            body, tool_on = tool_arm, True
+            if isinstance(babbling, GoalBabbling):
+                babbling.body = tool_arm
+            # The hand jumps when the tool is taken: the sample stream is broken.
+            as_model.reset()
+            dsm.reset()
+            snapshot(step, True)
+        elif step % every == 0 or step == config.steps:
+            snapshot(step, tool_on)
+        if step == config.steps:
+            break
+        x = body.forward(theta)
+        command = babbling.command(theta)
+        as_model.learn(theta, command, x)
+        dsm.learn(theta, command, x)
+        theta = body.step(theta, command)
+        tick()
+    babble_time = time.perf_counter() - started
+    evaluations = []
+    for tool in (False, True):
+        group = snapshots[tool]
+        if not group:
+            continue
+        body = tool_arm if tool else arm
+        key = '_tool' if tool else ''
+        errors = _evaluate_group(config, body, tasks['continuous' + key], tasks['static' + key],
+                                 group, seed, tick)
+        for j, snap in enumerate(group):
+            evaluations.append({
+                'step': snap['step'], 'tool': tool,
+                'neurons': {'AS': snap['AS'].n_neurons, 'DSM': snap['DSM'].n_neurons,
+                            'RL': 0, 'oracle': 0},
+                'errors': {name: np.asarray(errors[name][j]) for name in MODELS}})
+    tick.flush()
+    evaluations.sort(key=lambda e: (e['step'], e['tool']))
+    return {'seed': seed, 'evaluations': evaluations, 'target_scale': tasks['scale'],
+            'blocked_steps': babbling.blocked_steps, 'bounces': babbling.bounces,
+            'dsm_neurons_per_layer': dsm.neurons_per_layer,
+            'babble_time_s': babble_time, 'wall_time_s': time.perf_counter() - started}
+
+
+# -- summaries ----------------------------------------------------------------------
+
+
+def curves(result, config):
+    """
+    Return per-evaluation rows of one seed's result.
+
+    :return: list of dicts ``step``, ``tool``, ``model``, ``neurons``, ``mean_m``,
+        ``median_m``, ``p90_m``, ``within`` (share within ``eval.within_m``).
+    """
+    rows = []
+    for ev in result['evaluations']:
+        for name in MODELS:
+            stats = error_stats(ev['errors'][name], config.eval.within_m)
+            rows.append({'seed': result['seed'], 'step': ev['step'], 'tool': ev['tool'],
+                         'model': name, 'neurons': ev['neurons'][name],
+                         'mean_m': stats['mean'], 'median_m': stats['median'],
+                         'p90_m': stats['p90'], 'within': stats['within']})
+    return rows
+
+
+def seed_summary(result, config):
+    """
+    Return the headline numbers of one seed, per model.
+
+    ``before_tool`` is the last evaluation without the tool, ``after_tool`` the first
+    with it (no babbling with the tool yet), ``final`` the last evaluation.
+    """
+    from katana_sm.core.metrics import recovery_steps
+    evs = result['evaluations']
+    before = [e for e in evs if not e['tool']][-1]
+    tooled = [e for e in evs if e['tool']]
+    after = tooled[0] if tooled else None
+    final = evs[-1]
+    out = {}
+    for name in MODELS:
+        row = {}
+        for phase, ev in (('before_tool', before), ('after_tool', after), ('final', final)):
+            if ev is None:
+                stats = {'mean': None, 'median': None, 'p90': None, 'within': None}
+            else:
+                stats = error_stats(ev['errors'][name], config.eval.within_m)
+            row[f'error_{phase}_m'] = stats['mean']
+            row[f'median_{phase}_m'] = stats['median']
+            row[f'p90_{phase}_m'] = stats['p90']
+            row[f'within_{phase}'] = stats['within']
+        if tooled:
+            reference = row['error_before_tool_m']
+            row['recovery_steps'] = recovery_steps(
+                [e['step'] for e in tooled],
+                [float(np.mean(e['errors'][name])) for e in tooled],
+                config.tool.at_step, reference, config.eval.recovery_factor)
+        else:
+            row['recovery_steps'] = None
+        row['neurons_before_tool'] = before['neurons'][name]
+        row['neurons_final'] = final['neurons'][name]
+        out[name] = row
+    return out
+
+
+# -- several seeds ------------------------------------------------------------------
+
+_QUEUE = None
+
+
+def _init_worker(progress_queue):
+    global _QUEUE
+    _QUEUE = progress_queue
+
+
+def _worker(config, seed_index):
+    def report(units):
+        if _QUEUE is not None:
+            _QUEUE.put(units)
+    return run_seed(config, seed_index, report)
+
+
+def run_seeds(config, seeds=1, progress=None):
+    """
+    Run ``seeds`` seeds, in parallel processes when ``config.workers > 1``.
+
+    :param progress: optional callback ``progress(units)``.
+    :return: list of :func:`run_seed` results, in seed order.
+    """
+    seeds = int(seeds)
+    if seeds < 1:
+        raise ValueError(f'seeds must be >= 1, got {seeds}')
+    workers = min(config.workers, seeds)
+    if workers == 1:
+        return [run_seed(config, k, progress) for k in range(seeds)]
+    # fork where there is one: a script calling this needs no __main__ guard.
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context('fork' if 'fork' in methods else 'spawn')
+    progress_queue = context.Queue()
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context,
+                                                initializer=_init_worker,
+                                                initargs=(progress_queue,)) as pool:
+        futures = [pool.submit(_worker, config, k) for k in range(seeds)]
+        pending = set(futures)
+        while pending:
+            done, pending = concurrent.futures.wait(pending, timeout=0.2)
+            while True:
+                try:
+                    units = progress_queue.get_nowait()
+                except queue_module.Empty:
+                    break
+                if progress is not None:
+                    progress(units)
+        return [f.result() for f in futures]
+
+
+def reproduce(out_dir, seeds=1, overrides=None, progress=True):
+    """
+    Run the 4-DOF experiment and write figures, CSV curves and summaries to ``out_dir``.
+
+    :param out_dir: output directory (created).
+    :param seeds: number of seeds (run in parallel processes, ``workers`` at a time).
+    :param overrides: dotted-name parameter overrides, e.g. ``{'dsm.vigilance': 0.01}``.
+    :param progress: show a progress bar on stderr.
+    :return: the summary (also written as ``summary.json``), with ``files`` written.
+    :raises ConfigError: for an unknown parameter or a bad value.
+    """
+    from katana_sm.experiments import katana_figures
+    from tqdm import tqdm
+    config = make_config(overrides)
+    os.makedirs(out_dir, exist_ok=True)
+    started = time.perf_counter()
+    total = work_units(config) * int(seeds)
+    with tqdm(total=total, desc=f'katana x{seeds} seed(s)', disable=not progress,
+              unit='step', unit_scale=True, leave=False) as bar:
+        results = run_seeds(config, seeds, bar.update)
+    wall = time.perf_counter() - started
+    summary = katana_figures.summarise(results, config, wall)
+    files = katana_figures.write_all(results, summary, config, out_dir)
+    summary['files'] = files
+    return summary
+
+
+__all__ = ['ArmConfig', 'as_dict', 'EvalConfig', 'KatanaExperimentConfig', 'make_config',
+           'MODELS', 'OracleGroupConfig', 'reproduce', 'run_seed', 'run_seeds', 'ToolConfig']

@@ -1,0 +1,131 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The Katana experiment: its configuration, determinism, outputs and the paper's claims."""
+
+import json
+import os
+
+from katana_sm.core.config import ConfigError
+from katana_sm.experiments import katana
+import numpy as np
+import pytest
+
+#: A protocol small enough for a test: the paper's shape, fewer steps and stops.
+TINY = {'steps': 1200, 'tool.at_step': 800, 'eval.every': 400, 'eval.iterations': 400,
+        'eval.stops': 10, 'eval.static_targets': 20, 'eval.static_steps': 60}
+
+
+def test_every_number_of_the_protocol_is_a_parameter_with_the_papers_value():
+    config = katana.make_config()
+    assert config.eval.every == 1000 and config.tool.at_step == 21000
+    assert config.eval.iterations == 5000 and config.eval.stops == 120
+    assert config.tool.length == 0.15 and config.arm.step == 0.01
+    assert config.eval.static_targets == 200 and config.eval.static_steps == 300
+    assert config.eval.protocol == 'continuous' and config.eval.measure == 'stop_end'
+    assert config.dsm.select == 'jointwise' and not config.dsm.respect_limits
+    assert config.babble.mode == 'random'
+    changed = katana.make_config({'as.vigilance': '0.9', 'eval.protocol': 'static'})
+    assert changed.as_.vigilance == 0.9 and changed.eval.protocol == 'static'
+
+
+@pytest.mark.parametrize('key, value', [
+    ('eval.protocol', 'sometimes'), ('eval.nonsense', 1), ('tool.length', -1),
+    ('babble.hold_max', 0), ('as.vigilance', 2), ('body', 'pybullet')])
+def test_bad_parameters_are_errors_that_name_the_key(key, value):
+    with pytest.raises(ConfigError) as err:
+        katana.make_config({key: value})
+    assert err.value.key == key
+
+
+def test_same_seed_gives_identical_arrays():
+    config = katana.make_config(TINY)
+    a = katana.run_seed(config, 0)
+    b = katana.run_seed(config, 0)
+    assert [(e['step'], e['tool']) for e in a['evaluations']] == \
+        [(0, False), (400, False), (800, False), (800, True), (1200, True)]
+    for ea, eb in zip(a['evaluations'], b['evaluations']):
+        assert ea['neurons'] == eb['neurons']
+        for name in katana.MODELS:
+            assert np.array_equal(ea['errors'][name], eb['errors'][name])
+    c = katana.run_seed(config, 1)
+    assert not np.array_equal(c['evaluations'][-1]['errors']['DSM'],
+                              a['evaluations'][-1]['errors']['DSM'])
+
+
+def test_static_protocol_measures_every_target():
+    config = katana.make_config({**TINY, 'eval.protocol': 'static'})
+    result = katana.run_seed(config, 0)
+    for ev in result['evaluations']:
+        for name in katana.MODELS:
+            assert ev['errors'][name].shape == (20,)
+
+
+def test_reproduce_writes_figures_curves_and_summaries(tmp_path):
+    out = tmp_path / 'katana'
+    summary = katana.reproduce(str(out), seeds=2, overrides=TINY, progress=False)
+    for name in ('fig7a.png', 'fig7b.png', 'fig8a.png', 'fig8b.png', 'summary.md',
+                 'summary.json', 'curves_seed0.csv', 'curves_seed1.csv'):
+        assert os.path.getsize(out / name) > 0, name
+    with open(out / 'summary.json', encoding='utf-8') as stream:
+        stored = json.load(stream)
+    assert stored['seeds'] == [0, 1] and stored['wall_time_s'] > 0
+    for model in ('AS', 'DSM', 'RL', 'oracle'):
+        row = stored['models'][model]
+        for key in ('error_before_tool_m', 'error_after_tool_m', 'error_final_m',
+                    'recovery_steps', 'neurons_before_tool', 'neurons_final',
+                    'median_before_tool_m', 'p90_before_tool_m'):
+            assert set(row[key]) >= {'mean', 'spread'}, (model, key)
+    assert stored['models']['RL']['neurons_final']['mean'] == 0
+    assert summary['models']['DSM']['neurons_final']['mean'] > 0
+    with open(out / 'curves_seed0.csv', encoding='utf-8') as stream:
+        lines = stream.read().splitlines()
+    assert lines[0].startswith('seed,step,tool,model,neurons,mean_m')
+    assert len(lines) == 1 + 5 * 4
+
+
+#: The reduced protocol on which the paper's claims are checked (3 seeds).
+REDUCED = {'steps': 3000, 'tool.at_step': 1500, 'eval.every': 1500, 'eval.iterations': 600,
+           'eval.stops': 15}
+
+
+@pytest.fixture(scope='module')
+def reduced_runs():
+    config = katana.make_config(REDUCED)
+    results = katana.run_seeds(config, 3)
+    return [katana.seed_summary(r, config) for r in results]
+
+
+def _mean(rows, model, key):
+    return float(np.mean([row[model][key] for row in rows]))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    'does not hold here: with 2000 babbling steps DSM (about 300-560 mm) is worse than RL '
+    '(about 140-330 mm) on the continuous task; on the full protocol (21000 steps) it holds '
+    '(DSM 116 mm, RL 305 mm), see the Katana report'))
+def test_dsm_reaches_nearer_than_rl_before_the_tool(reduced_runs):
+    assert _mean(reduced_runs, 'DSM', 'error_before_tool_m') < \
+        _mean(reduced_runs, 'RL', 'error_before_tool_m')
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "does not hold here: DSM's error jumps at least as much as AS's when the tool is added, "
+    'on the reduced and on the full continuous protocol (full: AS +33 mm, DSM +40 mm)'))
+def test_as_error_jumps_more_than_dsm_when_the_tool_is_added(reduced_runs):
+    jump_as = _mean(reduced_runs, 'AS', 'error_after_tool_m') - \
+        _mean(reduced_runs, 'AS', 'error_before_tool_m')
+    jump_dsm = _mean(reduced_runs, 'DSM', 'error_after_tool_m') - \
+        _mean(reduced_runs, 'DSM', 'error_before_tool_m')
+    assert jump_as > jump_dsm
