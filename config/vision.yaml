@@ -1,7 +1,10 @@
 # Vision in the loop (applied after paper.yaml, see katana_sm/vision_graphs.py):
 # every arm is a pybullet Katana that films itself on <arm>/camera/...; a tracker
-# per arm publishes that arm's hand_position from the camera, and the simulator's
-# ground-truth hand is off. The ball is drawn at the reaching task's target.
+# per arm publishes that arm's hand_position from the camera. The simulator's
+# ground-truth hand goes to <arm>/true_hand_position, for the recorder only: the
+# errors are true distances, as in the harness, even when the camera cannot see
+# the hand (its marker is hidden inside the ball it has reached).
+# The ball is drawn at the reaching task's target.
 # In lock-step a controller waits for a hand the camera may not see (the hand
 # hides its marker): after 0.2 s without an answer the arm goes on for one period.
 # Rendering costs about 20 ms a frame, so the protocol is the shortened one of
@@ -9,7 +12,7 @@
 /*/arm_sim:
   ros__parameters:
     backend: pybullet
-    publish_hand: false
+    publish_hand: true
     camera_rate_hz: 100.0
     lockstep_stall_s: 0.2
 /*/tracker:

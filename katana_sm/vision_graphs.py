@@ -17,9 +17,12 @@ The ``vision`` node graph: the paper's graph with physics and a camera per arm.
 
 :func:`vision_graph` is :func:`katana_sm.graphs.paper_graph` with
 ``config/vision.yaml`` applied after ``config/paper.yaml`` (pybullet arms that
-film themselves, no ground-truth hand), each arm's camera topics moved into its
-namespace (``/dsm/camera/image_raw`` ...), and one ``tracker`` per arm, which
-publishes that arm's ``hand_position``.
+film themselves), each arm's camera topics moved into its namespace
+(``/dsm/camera/image_raw`` ...), and one ``tracker`` per arm, which publishes
+that arm's ``hand_position``: what the controllers see. The simulator's true
+hand goes to ``<arm>/true_hand_position`` and only the recorder reads it, so
+errors are true distances, as in the harness, also when the camera cannot see
+the hand (its marker hidden in the ball it has reached).
 """
 
 import dataclasses
@@ -46,9 +49,13 @@ def vision_graph(params_files=(), csv_path=None, seed=None):
     """
     files = (config_file('vision'),) + tuple(params_files)
     specs = []
+    truth = tuple((ns + '/hand_position', ns + '/true_hand_position') for ns, _ in ARMS)
     for spec in paper_graph(files, csv_path, seed):
         if spec.module == 'katana_sm.nodes.arm_sim':
-            spec = dataclasses.replace(spec, remaps=spec.remaps + camera_remaps(spec.namespace))
+            spec = dataclasses.replace(spec, remaps=spec.remaps + camera_remaps(spec.namespace)
+                                       + (('hand_position', 'true_hand_position'),))
+        elif spec.module == 'katana_sm.nodes.metrics_recorder':
+            spec = dataclasses.replace(spec, remaps=spec.remaps + truth)
         specs.append(spec)
     all_files = (config_file('paper'),) + files
     for namespace, _ in ARMS:
