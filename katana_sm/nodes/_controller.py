@@ -25,9 +25,12 @@ to ``<position_controller>/commands``, or a one-point trajectory to
 
 A cycle runs when a go signal (a babbling command, or a target when reaching)
 has arrived and the arm's state is newer than at the last cycle; in
-``mode: lockstep`` the hand and the target must carry the joint state's stamp.
-With no fresh joint state the controller sends nothing and waits (a warning says
-so), and it resumes when the arm comes back.
+``mode: lockstep`` the hand and the target must carry the joint state's stamp,
+in ``realtime`` the hand must be within ``sync_tolerance_s`` of it. With no fresh
+joint state the controller sends nothing and waits (a warning says so), and it
+resumes when the arm comes back; in real time, cycles further apart than
+``stream_gap_s`` (default three control periods) break the model's sample
+stream, so no law is learned across a gap in the inputs.
 
 The model's checkpoint (``checkpoint`` parameter) is loaded at start if the file
 exists, and saved every ``checkpoint_period_s`` and at shutdown, atomically.
@@ -69,6 +72,8 @@ class ControllerNode(Node):
             'step': defaults.arm.step,
             'mode': 'realtime',
             'state_timeout_s': 0.5,
+            'sync_tolerance_s': 0.1,
+            'stream_gap_s': 0.0,
             'checkpoint': '',
             'checkpoint_period_s': 60.0,
             'metrics_period_s': 0.5,
@@ -79,10 +84,16 @@ class ControllerNode(Node):
         check_choice('mode', p['mode'], ('lockstep', 'realtime'))
         check_range('step', p['step'], 0.0, 0.5, low_open=True)
         check_range('state_timeout_s', p['state_timeout_s'], 0.0, 3600.0, low_open=True)
+        check_range('sync_tolerance_s', p['sync_tolerance_s'], 0.0, 3600.0)
+        check_range('stream_gap_s', p['stream_gap_s'], 0.0, 3600.0)
         check_range('checkpoint_period_s', p['checkpoint_period_s'], 0.0, 1e6, low_open=True)
         check_range('metrics_period_s', p['metrics_period_s'], 0.0, 3600.0, low_open=True)
         self.params = p
         self.lockstep = p['mode'] == 'lockstep'
+        # Samples further apart than this do not make one stream: a law learned
+        # across such a gap (the arm restarted, the hand was hidden) would be wrong.
+        self._gap_ns = int(1e9 * (p['stream_gap_s'] or 3.0 / self.control.rate_hz))
+        self._sync_ns = int(1e9 * p['sync_tolerance_s'])
         self.joint_names = list(JOINT_NAMES)
         space = katana_space(p['step'])
         self.checkpoint = p['checkpoint']
@@ -195,6 +206,10 @@ class ControllerNode(Node):
         hand, hand_stamp = self._hand
         if self.lockstep and hand_stamp != stamp:
             return None
+        if not self.lockstep and abs(hand_stamp - stamp) > self._sync_ns:
+            self.logger.warning('hand_position and joint_states are out of sync: waiting',
+                                throttle_duration_sec=5.0)
+            return None
         return theta, hand, stamp
 
     def try_cycle(self):
@@ -210,6 +225,11 @@ class ControllerNode(Node):
         if state is None:
             return
         theta, hand, stamp = state
+        if not self.lockstep and self._last_cycle_ns is not None and \
+                stamp - self._last_cycle_ns > self._gap_ns:
+            # In lock-step the stamps jump over an evaluation, after which the arm is
+            # put back where it was; in real time a gap breaks the sample stream.
+            self.core.model.reset()
         if phase == 'reach':
             target, target_stamp, _ = self._target
             if self.lockstep and target_stamp != stamp:

@@ -32,14 +32,6 @@ import pytest
 # Child processes are involved: fail rather than hang if one never answers.
 pytestmark = pytest.mark.timeout(150)
 
-#: The controller learns across a gap in its inputs (see the helper's report on issue 4:
-#: katana_sm/nodes/_controller.py resets nothing when joint_states or hand_position
-#: stopped, and in real time it pairs a new joint state with the last hand of the arm
-#: that went away). strict: the tests fail as XPASS once that is fixed; then drop this.
-LEARNS_ACROSS_GAPS = pytest.mark.xfail(
-    strict=True, reason='bug: _controller.py learns a law across a gap in its input streams')
-
-
 ARM = {'mode': 'realtime', 'rate_hz': 100.0, 'watchdog_s': 0.5}
 
 
@@ -90,7 +82,6 @@ def test_a_controller_waits_while_its_arm_is_gone_and_resumes_when_it_returns(
     assert ctrl.alive()
 
 
-@LEARNS_ACROSS_GAPS
 def test_a_controller_does_not_learn_a_law_across_the_gap_while_its_arm_was_gone(
         start_node, probe, tmp_path):
     checkpoint = tmp_path / 'dsm.npz'
@@ -124,7 +115,6 @@ def assert_no_law_beyond_one_step(checkpoint):
     assert biggest <= bound_m, f'a law of {1000 * biggest:.0f} mm per step was learned'
 
 
-@LEARNS_ACROSS_GAPS
 def test_a_controller_does_not_learn_across_a_gap_in_the_hand_stream(
         start_node, probe, tmp_path):
     # The probe is the arm and the tracker: the tracker loses the hand for 0.6 s while
