@@ -30,6 +30,7 @@ import os
 import sys
 import time
 
+from katana_sm.core.checkpoint import CheckpointError
 from katana_sm.core.config import ConfigError
 from katana_sm.ros import params
 
@@ -269,7 +270,8 @@ def run(node_class, args=None):
         backend.spin(node.impl)
     except (KeyboardInterrupt, backend.ExternalShutdownException):
         pass
-    except ConfigError as err:
+    except (ConfigError, CheckpointError) as err:
+        # A bad parameter or checkpoint stops the node at start with one clear line.
         raise SystemExit(f'{node_class.__name__}: {err}') from None
     finally:
         if node is not None:
