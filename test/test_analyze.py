@@ -250,3 +250,15 @@ def test_events_and_hands_of_unknown_arms_are_ignored(tmp_path, run):
         '/other/metrics': 'diagnostic_msgs/msg/DiagnosticArray'}), tmp_path / 'out',
         arms=('/as', '/rl'), figures=False)
     assert {r['model'] for r in summary['rows']} == {'AS', 'RL'}
+
+
+def test_the_hand_topic_can_be_the_vision_graphs_true_hand(tmp_path, run):
+    messages, expected = run
+    renamed = [(t.replace('/hand_position', '/true_hand_position'), s, d)
+               for t, s, d in messages]
+    bag = write_bag(tmp_path / 'bag', renamed)
+    with pytest.raises(AnalysisError, match='no topic /as/hand_position'):
+        analyze(bag, tmp_path / 'a', figures=False)
+    summary = analyze(bag, tmp_path / 'b', figures=False, hand='true_hand_position')
+    assert [x for r in summary['rows'] for x in r['errors_m']] == pytest.approx(
+        [x for e in expected for x in e['errors_m']], abs=1e-15)

@@ -16,13 +16,14 @@
 ``katana-sm analyze BAG --out DIR``: the reaching metrics and figures, recomputed from a bag.
 
 The bag (ours, or one ``ros2 bag record`` made of the same topics) must hold
-``/experiment/events`` and, for each arm, ``<arm>/hand_position`` and
-``<arm>/metrics``. Its messages are replayed in the order the recorder received
-them into the live recorder's own :class:`katana_sm.core.recorder.StopRecorder`,
-through the same edge functions as :mod:`katana_sm.nodes.metrics_recorder`, so
-the rows are the live recorder's rows. Written to ``DIR``: ``metrics.csv`` (the live
-recorder's columns), ``summary.json`` (the form of ``katana-sm reproduce katana``,
-one run, the models the bag has), ``summary.md`` and figures 7a, 7b, 8a, 8b.
+``/experiment/events`` and, for each arm, ``<arm>/hand_position`` (or the topic
+``--hand-topic`` names) and ``<arm>/metrics``. Its messages are replayed, in the
+order the recorder received them, into the live recorder's own
+:class:`katana_sm.core.recorder.StopRecorder`, through the same edge functions as
+:mod:`katana_sm.nodes.metrics_recorder`, so the rows are the live recorder's rows.
+Written to ``DIR``: ``metrics.csv`` (the live recorder's columns), ``summary.json``
+(the form of ``katana-sm reproduce katana``, one run, the models the bag has),
+``summary.md`` and figures 7a, 7b, 8a, 8b.
 
 A bag without a needed topic, or whose topic has another message type (or another
 definition of it: its type hash differs from Jazzy's), is refused with an
@@ -50,18 +51,25 @@ DEFAULT_ARMS = ('/as', '/dsm', '/rl')
 EVENTS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 HAND_TYPE = 'geometry_msgs/msg/PointStamped'
 METRICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+#: The hand the recorder measures, under each arm's namespace.
+HAND_TOPIC = 'hand_position'
 
 
 class AnalysisError(RuntimeError):
     """A bag cannot be analysed (missing topic, foreign type, nothing to measure)."""
 
 
-def needed_topics(arms=DEFAULT_ARMS):
-    """Return ``{topic: message type}`` the analysis needs."""
+def needed_topics(arms=DEFAULT_ARMS, hand=HAND_TOPIC):
+    """
+    Return ``{topic: message type}`` the analysis needs.
+
+    :param hand: the hand topic under each arm (the vision graph's recorder reads
+        ``true_hand_position``).
+    """
     topics = {EVENTS_TOPIC: EVENTS_TYPE}
     for arm in arms:
         arm = arm.rstrip('/')
-        topics[arm + '/hand_position'] = HAND_TYPE
+        topics[f'{arm}/{hand}'] = HAND_TYPE
         topics[arm + '/metrics'] = METRICS_TYPE
     return topics
 
@@ -71,14 +79,14 @@ def _typestore():
     return get_typestore(Stores.ROS2_JAZZY)
 
 
-def check_topics(bag, arms=DEFAULT_ARMS, store=None):
+def check_topics(bag, arms=DEFAULT_ARMS, store=None, hand=HAND_TOPIC):
     """
     Refuse a bag that lacks a needed topic or carries another type on one.
 
     :raises AnalysisError: naming the topic and the type (and hashes when they differ).
     """
     store = store or _typestore()
-    for topic, wanted in needed_topics(arms).items():
+    for topic, wanted in needed_topics(arms, hand).items():
         found = bag.topics.get(topic)
         if found is None:
             have = ', '.join(sorted(bag.topics)) or 'no topic at all'
@@ -147,19 +155,19 @@ class Replay:
             self.dropped.append(f'a malformed event {events}: {err}')
 
 
-def replay(bag, arms=DEFAULT_ARMS, store=None):
+def replay(bag, arms=DEFAULT_ARMS, store=None, hand=HAND_TOPIC):
     """
     Replay a bag's events, hands and metrics; return ``(rows, warnings)``.
 
     ``rows`` are the live recorder's rows (plus ``errors_m``, every stop's error).
     """
     store = store or _typestore()
-    topics = needed_topics(arms)
+    topics = needed_topics(arms, hand)
     handlers = {}
     state = Replay(arms)
     handlers[EVENTS_TOPIC] = state.on_event
     for arm in state.arms:
-        handlers[arm + '/hand_position'] = lambda m, arm=arm: state.on_hand(arm, m)
+        handlers[f'{arm}/{hand}'] = lambda m, arm=arm: state.on_hand(arm, m)
         handlers[arm + '/metrics'] = lambda m, arm=arm: state.on_metrics(arm, m)
     undecodable = {}
     for topic, _, data in bag.messages(topics):
@@ -385,7 +393,7 @@ def write_figures(rows, out_dir, tool_step):
 
 
 def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None,
-            figures=True):
+            figures=True, hand=HAND_TOPIC):
     """
     Recompute the reaching metrics of a recorded run and write them to ``out_dir``.
 
@@ -394,6 +402,8 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
     :param within_m: the distance that counts as reached (default: the harness's 5 mm).
     :param recovery_factor: recovery threshold (default: the harness's 1.5).
     :param figures: also write figures 7a, 7b, 8a, 8b.
+    :param hand: the hand topic under each arm (``true_hand_position`` for a bag of the
+        vision graph, whose recorder measures the simulator's true hand).
     :return: the summary (also ``summary.json``), with ``rows`` and ``files``.
     :raises AnalysisError: for a missing topic, a foreign type or no evaluation.
     :raises BagError: for a bag that cannot be read at all.
@@ -407,8 +417,8 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
         else float(recovery_factor)
     store = _typestore()
     with open_bag(bag) as opened:
-        check_topics(opened, arms, store)
-        rows, warnings = replay(opened, arms, store)
+        check_topics(opened, arms, store, hand)
+        rows, warnings = replay(opened, arms, store, hand)
         if not rows:
             raise AnalysisError(f'{opened.path}: no complete evaluation in the bag (no start '
                                 f'and end events on {EVENTS_TOPIC})'
@@ -444,6 +454,9 @@ def add_analyze_arguments(parser):
     parser.add_argument('--out', required=True, help='output directory')
     parser.add_argument('--arms', nargs='+', default=list(DEFAULT_ARMS), metavar='NS',
                         help='arm namespaces (default: /as /dsm /rl)')
+    parser.add_argument('--hand-topic', default=HAND_TOPIC, metavar='NAME',
+                        help='hand topic under each arm (default hand_position; '
+                             'true_hand_position for the vision graph)')
     parser.add_argument('--no-figures', action='store_true', help='write no figures')
     return parser
 
@@ -451,7 +464,8 @@ def add_analyze_arguments(parser):
 def run_analyze(args):
     """Run ``analyze`` from parsed arguments; print the table; return the exit code."""
     try:
-        summary = analyze(args.bag, args.out, arms=args.arms, figures=not args.no_figures)
+        summary = analyze(args.bag, args.out, arms=args.arms, figures=not args.no_figures,
+                          hand=args.hand_topic)
     except (AnalysisError, BagError, OSError) as err:
         print(f'katana-sm analyze: error: {err}', file=sys.stderr)
         return 2
