@@ -69,14 +69,22 @@ def check_same_numbers(run, evaluations):
     assert summary['warnings'] == [], summary['warnings']
     live = run['live']
     assert [(int(r['step']), r['tool'] == 'True') for r in live[::3]] == evaluations
-    # The CSV analyze writes is the live recorder's, byte for byte.
+    assert len(summary['rows']) == len(live)
+    for row, ours in zip(live, summary['rows']):
+        assert row['missing'] == '0' and int(row['stops']) == 8
+        for key in ('mean_m', 'median_m', 'p90_m'):
+            assert float(row[key]) == ours[key], (key, row, ours)
+    for row, ours in zip(live, summary['rows']):
+        # The live recorder snapshots the neuron count when it handles the start event;
+        # if that event is taken before the controller's last count in the same wake-up,
+        # its count is the stale one (the bag keeps publication order).
+        assert int(row['neurons']) == ours['neurons'], \
+            f"neurons of {row['model']} at step {row['step']}: live {row['neurons']}, " \
+            f"bag {ours['neurons']}"
+    # And so the CSV analyze writes is the live recorder's, byte for byte.
     with open(run['tmp'] / 'live.csv', encoding='utf-8') as a, \
             open(run['tmp'] / 'analysis' / 'metrics.csv', encoding='utf-8') as b:
         assert b.read() == a.read()
-    for row, ours in zip(live, summary['rows']):
-        assert float(row['mean_m']) == ours['mean_m']
-        assert int(row['neurons']) == ours['neurons']
-        assert row['missing'] == '0' and int(row['stops']) == 8
     return summary
 
 
