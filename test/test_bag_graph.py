@@ -75,9 +75,8 @@ def check_same_numbers(run, evaluations):
         for key in ('mean_m', 'median_m', 'p90_m'):
             assert float(row[key]) == ours[key], (key, row, ours)
     for row, ours in zip(live, summary['rows']):
-        # The live recorder snapshots the neuron count when it handles the start event;
-        # if that event is taken before the controller's last count in the same wake-up,
-        # its count is the stale one (the bag keeps publication order).
+        # Both take the count reported last before the evaluation's end: no model
+        # learns while reaching, and by then the controller's report has arrived.
         assert int(row['neurons']) == ours['neurons'], \
             f"neurons of {row['model']} at step {row['step']}: live {row['neurons']}, " \
             f"bag {ours['neurons']}"

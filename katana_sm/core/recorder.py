@@ -62,8 +62,7 @@ class StopRecorder:
     def start(self, step, tool, label=''):
         """Start an evaluation after ``step`` babbling steps (``tool``: with the tool)."""
         self._eval = {'step': int(step), 'tool': bool(tool), 'label': label,
-                      'errors': {a: [] for a in self.arms},
-                      'neurons': dict(self._neurons), 'stops': 0}
+                      'errors': {a: [] for a in self.arms}, 'stops': 0}
 
     def stop(self, stamp_ns, target):
         """End a stop at ``stamp_ns``, the target being at ``target``."""
@@ -93,6 +92,10 @@ class StopRecorder:
         ev, self._eval = self._eval, None
         if ev is None:
             return []
+        # No model learns while reaching, so the count reported last is the count of
+        # the whole evaluation; at its start a controller's report may still be on
+        # its way (it comes from another publisher than the task's start event).
+        ev['neurons'] = dict(self._neurons)
         self._waiting = [w for w in self._waiting if w[2] is not ev]
         rows = []
         for arm in self.arms:
