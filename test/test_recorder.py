@@ -48,3 +48,16 @@ def test_stops_outside_an_evaluation_are_ignored():
     rec = StopRecorder(['AS'])
     rec.stop(5, [0.0, 0.0, 0.0])
     assert rec.end() == []
+
+
+def test_an_arm_already_measured_is_not_measured_again_while_another_lags():
+    rec = StopRecorder(['a', 'b'])
+    rec.start(0, False)
+    rec.hand('a', 1, [1.0, 0.0, 0.0])
+    rec.stop(1, [0.0, 0.0, 0.0])
+    rec.hand('a', 2, [2.0, 0.0, 0.0])
+    rec.stop(2, [0.0, 0.0, 0.0])
+    rec.hand('b', 1, [0.0, 3.0, 0.0])
+    rec.hand('b', 2, [0.0, 4.0, 0.0])
+    rows = {r['model']: r['errors_m'] for r in rec.end()}
+    assert rows == {'a': [1.0, 2.0], 'b': [3.0, 4.0]}

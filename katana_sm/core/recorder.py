@@ -62,25 +62,29 @@ class StopRecorder:
     def start(self, step, tool, label=''):
         """Start an evaluation after ``step`` babbling steps (``tool``: with the tool)."""
         self._eval = {'step': int(step), 'tool': bool(tool), 'label': label,
-                      'errors': {a: [] for a in self.arms}, 'stops': 0}
+                      'errors': {a: {} for a in self.arms}, 'stops': 0}
 
     def stop(self, stamp_ns, target):
         """End a stop at ``stamp_ns``, the target being at ``target``."""
         if self._eval is None:
             return
+        index = self._eval['stops']
         self._eval['stops'] += 1
-        self._waiting.append((int(stamp_ns), np.asarray(target, dtype=float), self._eval))
+        self._waiting.append({'index': index, 'stamp': int(stamp_ns), 'done': set(),
+                              'target': np.asarray(target, dtype=float), 'eval': self._eval})
         self._resolve()
 
     def _resolve(self):
         still = []
-        for stamp, target, ev in self._waiting:
-            pending = [a for a in self.arms if len(ev['errors'][a]) < ev['stops'] and
-                       stamp in self._hands[a]]
-            for arm in pending:
-                ev['errors'][arm].append(float(np.linalg.norm(self._hands[arm][stamp] - target)))
-            if any(stamp not in self._hands[a] for a in self.arms):
-                still.append((stamp, target, ev))
+        for stop in self._waiting:
+            for arm in self.arms:
+                hand = self._hands[arm].get(stop['stamp'])
+                if arm not in stop['done'] and hand is not None:
+                    stop['eval']['errors'][arm][stop['index']] = float(
+                        np.linalg.norm(hand - stop['target']))
+                    stop['done'].add(arm)
+            if len(stop['done']) < len(self.arms):
+                still.append(stop)
         self._waiting = still
 
     def end(self):
@@ -96,10 +100,11 @@ class StopRecorder:
         # the whole evaluation; at its start a controller's report may still be on
         # its way (it comes from another publisher than the task's start event).
         ev['neurons'] = dict(self._neurons)
-        self._waiting = [w for w in self._waiting if w[2] is not ev]
+        self._waiting = [w for w in self._waiting if w['eval'] is not ev]
         rows = []
         for arm in self.arms:
-            errors = np.asarray(ev['errors'][arm])
+            measured = ev['errors'][arm]
+            errors = np.asarray([measured[i] for i in sorted(measured)])
             row = {'step': ev['step'], 'tool': ev['tool'], 'model': arm,
                    'stops': ev['stops'], 'missing': ev['stops'] - len(errors),
                    'neurons': ev['neurons'].get(arm, 0)}
