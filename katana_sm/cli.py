@@ -17,7 +17,9 @@ The ``katana-sm`` command line.
 
 ``katana-sm reproduce toy --out DIR [--seed S] [--set key=value ...]``
 ``katana-sm reproduce katana --seeds N --out DIR [--set key=value ...]``
-``katana-sm launch paper|demo [--params FILE] [--seed S] [--out DIR]``
+``katana-sm launch paper|demo [--params FILE] [--seed S] [--out DIR] [--record BAG]``
+``katana-sm record -o BAG [--storage mcap|sqlite3] [topics ...]``
+``katana-sm analyze BAG --out DIR``
 ``katana-sm demo --out DIR``: the main job on the embedded defaults.
 """
 
@@ -91,9 +93,31 @@ def cmd_launch(args):
     specs = graphs.graph(args.graph, params_files=tuple(args.params),
                          csv_path=os.path.join(args.out, 'metrics.csv'), seed=args.seed)
     env = {'ROS_DOMAIN_ID': str(args.domain_id)} if args.domain_id is not None else None
-    code = graphs.run_graph(specs, env=env)
+    if args.record:
+        from katana_sm.ros import bag
+        from katana_sm.ros.bag_read import BagError
+        try:
+            code, stats = bag.record_graph(specs, args.record, storage=args.storage, env=env)
+        except BagError as err:
+            print(f'katana-sm launch: error: {err}', file=sys.stderr)
+            return 2
+        print(f"bag {args.record}: {stats['messages']} messages")
+    else:
+        code = graphs.run_graph(specs, env=env)
     print('recorder rows in ' + os.path.join(os.path.abspath(args.out), 'metrics.csv'))
     return 0 if code in (0, None) else 1
+
+
+def cmd_record(args):
+    """Record ROS 2 topics from DDS to a rosbag2 bag until Ctrl-C or SIGTERM."""
+    from katana_sm.ros import bag
+    return bag.run_record(args)
+
+
+def cmd_analyze(args):
+    """Recompute the reaching metrics and figures from a bag."""
+    from katana_sm.experiments import analyze
+    return analyze.run_analyze(args)
 
 
 def build_parser():
@@ -123,7 +147,20 @@ def build_parser():
     lau.add_argument('--out', default='results/graph', help='where the recorder writes')
     lau.add_argument('--domain-id', type=int, default=None,
                      help="ROS_DOMAIN_ID (default: the environment's)")
+    lau.add_argument('--record', metavar='BAG', default=None,
+                     help='also record every topic of the graph to this rosbag2 bag')
+    lau.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                     help='bag storage with --record (default: mcap)')
     lau.set_defaults(func=cmd_launch)
+
+    from katana_sm.experiments.analyze import add_analyze_arguments
+    from katana_sm.ros.bag import add_record_arguments
+    rec = sub.add_parser('record', help='record ROS 2 topics from DDS to a rosbag2 bag')
+    add_record_arguments(rec)
+    rec.set_defaults(func=cmd_record)
+    ana = sub.add_parser('analyze', help='recompute the reaching metrics and figures from a bag')
+    add_analyze_arguments(ana)
+    ana.set_defaults(func=cmd_analyze)
 
     demo = sub.add_parser('demo', help='run the main job on the embedded defaults')
     demo.add_argument('--out', default='results', help='output directory')
