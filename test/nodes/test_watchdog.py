@@ -59,8 +59,14 @@ def test_killing_the_controller_stops_the_arm_by_its_watchdog(start_node, probe)
     assert probe.spin_until(stopped_by_watchdog, 10.0), arm.log()
     # Judged on the arm's own stamps: every state from a bit more than the watchdog time
     # after the last command could have arrived has every joint still.
-    late = [m for _, m in states if stamp_s(m.header) > killed_s + WATCHDOG_S + 0.1]
-    assert late, 'no joint_states after the watchdog time'
+
+    def late_states():
+        return [m for _, m in states if stamp_s(m.header) > killed_s + WATCHDOG_S + 0.1]
+
+    # The diagnostics may come in before the states stamped after the watchdog time.
+    assert probe.spin_until(lambda: len(late_states()) >= 10, 10.0), \
+        'no joint_states after the watchdog time'
+    late = late_states()
     assert all(list(m.velocity) == [0.0] * 4 for m in late)
     assert all(list(m.position) == list(late[0].position) for m in late)
     status = next(s for s in diags[-1][1].status if s.name == 'arm_sim')
