@@ -112,17 +112,18 @@ def _mean(rows, model, key):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    'does not hold here: with 2000 babbling steps DSM (about 300-560 mm) is worse than RL '
-    '(about 140-330 mm) on the continuous task; on the full protocol (21000 steps) it holds '
-    '(DSM 116 mm, RL 305 mm), see the Katana report'))
+    'does not hold on this reduced protocol: after 1500 babbling steps DSM is 156/562/425 mm '
+    'from the continuous targets and RL 101/110/203 mm (seeds 0-2); it holds on the full '
+    'protocol (21000 steps: DSM 116 +- 15 mm, RL 274 +- 14 mm)'))
 def test_dsm_reaches_nearer_than_rl_before_the_tool(reduced_runs):
     assert _mean(reduced_runs, 'DSM', 'error_before_tool_m') < \
         _mean(reduced_runs, 'RL', 'error_before_tool_m')
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "does not hold here: DSM's error jumps at least as much as AS's when the tool is added, "
-    'on the reduced and on the full continuous protocol (full: AS +33 mm, DSM +40 mm)'))
+    "does not hold: when the tool is added AS's error grows by 42/82/94 mm and DSM's by "
+    '0/135/165 mm on this reduced protocol; on the full continuous protocol AS +33 mm, '
+    'DSM +40 mm (mean of 3 seeds); only the static task shows AS jumping more, relatively'))
 def test_as_error_jumps_more_than_dsm_when_the_tool_is_added(reduced_runs):
     jump_as = _mean(reduced_runs, 'AS', 'error_after_tool_m') - \
         _mean(reduced_runs, 'AS', 'error_before_tool_m')

@@ -241,8 +241,9 @@ def summary_markdown(summary, config):
     lines += [
         '',
         'Recovery: babbling steps after the tool until the mean error is back within '
-        f'{config.eval.recovery_factor}x its value before the tool. Oracle: DSM’s action '
-        'selection with the true Jacobian (it learns nothing).',
+        f'{config.eval.recovery_factor}x its value before the tool (RL and the oracle learn '
+        'nothing: theirs only says whether the tool made them that much worse). Oracle: '
+        'DSM’s action selection with the true Jacobian of the arm it drives.',
         '',
     ]
     return '\n'.join(lines)
