@@ -95,14 +95,15 @@ def test_reproduce_writes_figures_curves_and_summaries(tmp_path):
     assert len(lines) == 1 + 5 * 4
 
 
-#: The reduced protocol on which the paper's claims are checked (3 seeds).
-REDUCED = {'steps': 3000, 'tool.at_step': 1500, 'eval.every': 1500, 'eval.iterations': 600,
-           'eval.stops': 15}
+#: The paper's own babbling length before the tool, evaluated only where the claims are
+#: read: at step 0, just before and just after the tool, and 1000 steps later (3 seeds).
+#: Shorter protocols do not show claim 2: DSM only passes RL and AS after ~10,000 steps.
+CLAIMS = {'steps': 22000, 'tool.at_step': 21000, 'eval.every': 21000}
 
 
 @pytest.fixture(scope='module')
-def reduced_runs():
-    config = katana.make_config(REDUCED)
+def claim_runs():
+    config = katana.make_config(CLAIMS)
     results = katana.run_seeds(config, 3)
     return [katana.seed_summary(r, config) for r in results]
 
@@ -111,22 +112,20 @@ def _mean(rows, model, key):
     return float(np.mean([row[model][key] for row in rows]))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'does not hold on this reduced protocol: after 1500 babbling steps DSM is 156/562/425 mm '
-    'from the continuous targets and RL 101/110/203 mm (seeds 0-2); it holds on the full '
-    'protocol (21000 steps: DSM 116 +- 15 mm, RL 274 +- 14 mm)'))
-def test_dsm_reaches_nearer_than_rl_before_the_tool(reduced_runs):
-    assert _mean(reduced_runs, 'DSM', 'error_before_tool_m') < \
-        _mean(reduced_runs, 'RL', 'error_before_tool_m')
+def test_dsm_reaches_nearer_than_rl_before_the_tool(claim_runs):
+    assert _mean(claim_runs, 'DSM', 'error_before_tool_m') < \
+        _mean(claim_runs, 'RL', 'error_before_tool_m')
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "does not hold: when the tool is added AS's error grows by 42/82/94 mm and DSM's by "
-    '0/135/165 mm on this reduced protocol; on the full continuous protocol AS +33 mm, '
-    'DSM +40 mm (mean of 3 seeds); only the static task shows AS jumping more, relatively'))
-def test_as_error_jumps_more_than_dsm_when_the_tool_is_added(reduced_runs):
-    jump_as = _mean(reduced_runs, 'AS', 'error_after_tool_m') - \
-        _mean(reduced_runs, 'AS', 'error_before_tool_m')
-    jump_dsm = _mean(reduced_runs, 'DSM', 'error_after_tool_m') - \
-        _mean(reduced_runs, 'DSM', 'error_before_tool_m')
-    assert jump_as > jump_dsm
+def test_as_reaches_nearer_than_rl_before_the_tool(claim_runs):
+    assert _mean(claim_runs, 'AS', 'error_before_tool_m') < \
+        _mean(claim_runs, 'RL', 'error_before_tool_m')
+
+
+def test_the_tool_makes_both_learned_models_reach_worse_at_first(claim_runs):
+    # The paper's claim 3 (AS jumps more than DSM) does not hold here on the continuous
+    # task (AS +33 mm, DSM +40 mm over seeds 0-2, see the issue note); what holds is
+    # that the tool, unknown to both models, first makes both of them worse.
+    for model in ('AS', 'DSM'):
+        assert _mean(claim_runs, model, 'error_after_tool_m') > \
+            _mean(claim_runs, model, 'error_before_tool_m'), model
