@@ -29,6 +29,7 @@ console_scripts = [
     'rl_controller = katana_sm.nodes.rl_controller:main',
     'reaching_task = katana_sm.nodes.reaching_task:main',
     'metrics_recorder = katana_sm.nodes.metrics_recorder:main',
+    'tracker = katana_sm.nodes.tracker:main',
 ]
 
 setup(

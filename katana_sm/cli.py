@@ -42,11 +42,20 @@ def _reproduce_toy(args):
 
 
 def _reproduce_katana(args):
+    overrides = parse_assignments(args.set)
+    if args.body == 'pybullet' or args.vision == 'camera':
+        # Physics and the camera in the loop: a shorter protocol of its own.
+        from katana_sm.experiments import vision_loop
+        if args.seed is not None:
+            overrides['seed'] = args.seed
+        overrides['body'] = args.body or 'kinematic'
+        overrides['vision'] = args.vision or 'truth'
+        return vision_loop.reproduce(args.out, seeds=args.seeds, overrides=overrides,
+                                     progress=not args.quiet)
     try:
         katana = importlib.import_module('katana_sm.experiments.katana')
     except ImportError as err:
         raise SystemExit(f'katana-sm: the Katana experiment is not available: {err}')
-    overrides = parse_assignments(args.set)
     if args.seed is not None:
         overrides['seed'] = args.seed
     if args.body is not None:
@@ -140,7 +149,7 @@ def build_parser():
     rep.set_defaults(func=cmd_reproduce)
 
     lau = sub.add_parser('launch', help='start a node graph on the Cyclone DDS backend')
-    lau.add_argument('graph', choices=('paper', 'demo'))
+    lau.add_argument('graph', choices=('paper', 'demo', 'vision'))
     lau.add_argument('--params', action='append', default=[], metavar='FILE',
                      help="ROS 2 parameter file applied after the graph's own")
     lau.add_argument('--seed', type=int, default=None)

@@ -19,7 +19,8 @@ The node graphs ``katana-sm launch`` starts on the DDS backend.
 their controllers, one ``babbling``, one ``reaching_task`` and one
 ``metrics_recorder`` (``launch/paper.launch.py`` is the same graph for
 ``ros2 launch``). ``demo``: the same graph with ``config/demo.yaml``'s shortened
-protocol on top.
+protocol on top. ``vision``: the paper's graph with pybullet arms, a camera and a
+tracker per arm (:mod:`katana_sm.vision_graphs`).
 """
 
 import os
@@ -81,7 +82,10 @@ def graph(name, params_files=(), csv_path=None, seed=None):
         return paper_graph(params_files, csv_path, seed)
     if name == 'demo':
         return paper_graph((config_file('demo'),) + tuple(params_files), csv_path, seed)
-    raise ValueError(f"unknown graph {name!r}; known: 'paper', 'demo'")
+    if name == 'vision':
+        from katana_sm.vision_graphs import vision_graph
+        return vision_graph(params_files, csv_path, seed)
+    raise ValueError(f"unknown graph {name!r}; known: 'paper', 'demo', 'vision'")
 
 
 def demo_protocol():
