@@ -29,23 +29,13 @@ Two parts that never mix:
 """
 
 import dataclasses
-import itertools
 
 from katana_sm.core.config import check_choice, check_range
 from katana_sm.core.model import Model
 from katana_sm.core.saw import Rows, SAW
+from katana_sm.core.selection import (all_commands, choose_commands, limit_checker,
+                                      negative_distance)
 import numpy as np
-
-
-def negative_distance(x_pred, x_target):
-    """
-    Return the default reward, minus the euclidean hand-target distance.
-
-    :param x_pred: predicted hand positions, world units, shape ``(..., m)``.
-    :param x_target: target position, shape ``(m,)``.
-    :return: shape ``(...)``.
-    """
-    return -np.linalg.norm(np.asarray(x_pred) - np.asarray(x_target), axis=-1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,9 +93,7 @@ class DynamicSensoryMotor(Model):
         self.layers = [SAW(n) for _ in range(n)]
         self._laws = [Rows(m) for _ in range(n)]
         self.reward = reward if reward is not None else negative_distance
-        # All 3^n commands, those moving fewer joints first so ties keep still.
-        combos = np.array(list(itertools.product((0.0, -1.0, 1.0), repeat=n)))
-        self._combos = combos[np.argsort(np.count_nonzero(combos, axis=1), kind='stable')]
+        self._combos = all_commands(n)
         self.reset()
 
     # -- introspection -------------------------------------------------------------
@@ -214,59 +202,19 @@ class DynamicSensoryMotor(Model):
 
     # -- action selection by simulation ---------------------------------------------
 
-    def _allowed(self, theta_n, candidates, joints_axis=-1):
-        """Mask of candidate commands that do not push a joint sitting at a limit."""
-        tol = 0.5 * self.space.step_normalised
-        if joints_axis == 0:  # joints along the first axis: (n, 1) against (1, 3)
-            tol = tol[:, None]
-        at_high = theta_n >= 1.0 - tol
-        at_low = theta_n <= tol
-        bad = ((candidates > 0) & at_high) | ((candidates < 0) & at_low)
-        return ~bad
-
     def act(self, theta, x_hand, x_target):
         theta_n = self.space.normalise_joints(theta)
-        x_n = self.space.normalise_sensors(x_hand)
         laws, _ = self._winner_laws(theta_n)
-        scale = self.space.sensor_scale
-        x_world = x_n * scale + self.space.sensor_low
-        x_target = np.asarray(x_target, dtype=float)
-        now = self.reward(x_world, x_target)
-        adaptive = self.config.magnitude == 'adaptive'
-        if self.config.select == 'jointwise':
-            candidates = np.array([0.0, -1.0, 1.0])
-            # eq. 21 for each joint alone: (n, 3, m) predicted displacements
-            moves = candidates[None, :, None] * (laws * scale)[:, None, :]
-            magnitude = self._best_fraction(moves, x_target - x_world) if adaptive else 1.0
-            gain = self.reward(x_world + magnitude[..., None] * moves if adaptive
-                               else x_world + moves, x_target) - now  # eq. 24-28
-            if self.config.respect_limits:
-                allowed = self._allowed(theta_n[:, None], candidates[None, :], joints_axis=0)
-                gain = np.where(allowed, gain, -np.inf)
-            best = np.argmax(gain, axis=1)
-            command = candidates[best]
-            if adaptive:
-                command = command * magnitude[np.arange(len(best)), best]
-        else:
-            combos = self._combos
-            moves = combos @ (laws * scale)
-            magnitude = self._best_fraction(moves, x_target - x_world) if adaptive else 1.0
-            gain = self.reward(x_world + (magnitude[:, None] * moves if adaptive else moves),
-                               x_target) - now
-            if self.config.respect_limits:
-                gain = np.where(self._allowed(theta_n, combos).all(axis=1), gain, -np.inf)
-            best = int(np.argmax(gain))
-            command = combos[best] * (magnitude[best] if adaptive else 1.0)
-        return command
-
-    @staticmethod
-    def _best_fraction(moves, to_target):
-        """Fraction in [0, 1] of each predicted move that lands nearest the target."""
-        norm2 = np.sum(moves * moves, axis=-1)
-        along = moves @ to_target
-        with np.errstate(divide='ignore', invalid='ignore'):
-            fraction = np.where(norm2 > 0.0, along / norm2, 0.0)
-        return np.clip(fraction, 0.0, 1.0)
+        # eq. 21: the hand move each joint's command of +1 predicts here (world units)
+        moves = (laws * self.space.sensor_scale)[None]
+        allowed = None
+        if self.config.respect_limits:
+            allowed = limit_checker(theta_n[None], self.space.step_normalised,
+                                    self.config.select)
+        # eq. 22-28: the command whose predicted hand maximises the reward's gain
+        return choose_commands(moves, np.asarray(x_hand, dtype=float)[None],
+                               np.asarray(x_target, dtype=float)[None], self.config.select,
+                               self.reward, allowed, self.config.magnitude, self._combos)[0]
 
     # -- checkpoints ----------------------------------------------------------------
 

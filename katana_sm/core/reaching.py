@@ -39,8 +39,9 @@ a k-d tree may break differently from a scan.
 from katana_sm.core.absolute import AbsoluteStrategy
 from katana_sm.core.babbling import RandomBabbling
 from katana_sm.core.dsm import DynamicSensoryMotor
-from katana_sm.core.oracle import all_commands, choose_commands, limit_checker, Oracle
+from katana_sm.core.oracle import Oracle
 from katana_sm.core.reinforcement import ReinforcementStrategy
+from katana_sm.core.selection import all_commands, choose_commands, limit_checker
 import numpy as np
 from scipy.spatial import cKDTree
 

@@ -1,0 +1,145 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Action selection by simulation, shared by DSM, the oracle and the batched policies.
+
+Given the predicted hand move of a command of +1 on each joint (DSM: its learned
+laws; the oracle: the true Jacobian times the step), score candidate commands by
+the reward of the hand they predict, the target assumed still (paper eq. 22-28),
+and pick the best: each joint alone with the others held (``jointwise``, the
+paper's) or all 3^n commands (``exhaustive``). Ties keep still.
+"""
+
+import itertools
+
+import numpy as np
+
+#: Candidate commands of one joint, in the order ties are broken (keep still first).
+CANDIDATES = np.array([0.0, -1.0, 1.0])
+
+
+def all_commands(n_joints):
+    """Return all 3^n commands, those moving fewer joints first (as DSM orders them)."""
+    combos = np.array(list(itertools.product((0.0, -1.0, 1.0), repeat=n_joints)))
+    return combos[np.argsort(np.count_nonzero(combos, axis=1), kind='stable')]
+
+
+def negative_distance(x_pred, x_target):
+    """Return minus the euclidean distance (the default reward), vectorised."""
+    return -np.linalg.norm(np.asarray(x_pred) - np.asarray(x_target), axis=-1)
+
+
+def _best_fraction(moves, to_target):
+    """Fraction in [0, 1] of each move that lands nearest the target (``(..., m)``)."""
+    norm2 = np.sum(moves * moves, axis=-1)
+    along = np.sum(moves * to_target, axis=-1)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        fraction = np.where(norm2 > 0.0, along / norm2, 0.0)
+    return np.clip(fraction, 0.0, 1.0)
+
+
+def limit_mask(theta_n, candidates, step_n):
+    """
+    Return which candidate commands do not push a joint sitting at a limit further.
+
+    :param theta_n: normalised joints, broadcastable against ``candidates``.
+    :param candidates: commands.
+    :param step_n: the step in normalised units, per joint.
+    """
+    tol = 0.5 * step_n
+    at_high = theta_n >= 1.0 - tol
+    at_low = theta_n <= tol
+    return ~(((candidates > 0) & at_high) | ((candidates < 0) & at_low))
+
+
+def limit_checker(theta_n, step_n, select):
+    """
+    Return the ``allowed`` function of :func:`choose_commands` for a batch of postures.
+
+    :param theta_n: normalised joints, ``(b, n)``.
+    :param step_n: the step in normalised units, ``(n,)``.
+    :param select: ``jointwise`` or ``exhaustive``.
+    """
+    theta_n = np.asarray(theta_n, dtype=float)
+    step_n = np.asarray(step_n, dtype=float)
+    if select == 'jointwise':
+        theta_n, step_n = theta_n[:, :, None], step_n[None, :, None]
+    else:
+        theta_n, step_n = theta_n[:, None, :], step_n[None, None, :]
+
+    def allowed(candidates):
+        return limit_mask(theta_n, candidates, step_n)
+    return allowed
+
+
+def choose_commands(moves, x_hand, x_target, select='jointwise', reward=negative_distance,
+                    allowed=None, magnitude='fixed', combos=None):
+    """
+    Pick commands for a batch of arms from the predicted move of each joint.
+
+    :param moves: predicted hand move for a command of +1 on each joint, world units,
+        shape ``(b, n, m)``.
+    :param x_hand: hand positions, ``(b, m)``.
+    :param x_target: target positions, ``(b, m)``.
+    :param select: ``jointwise`` (each joint alone, the others held) or ``exhaustive``.
+    :param reward: ``reward(x_pred, x_target)`` vectorised over leading axes.
+    :param allowed: ``None`` or a function ``allowed(candidates)`` returning the mask of
+        candidates not pushing into a limit: for ``jointwise`` it gets ``(1, 1, 3)``
+        candidates and must return ``(b, n, 3)``, for ``exhaustive`` ``(1, 3^n, n)``
+        and must return ``(b, 3^n, n)``.
+    :param magnitude: ``fixed`` (+-1) or ``adaptive`` (each candidate at the fraction
+        of a step that lands nearest the target).
+    :param combos: the ``exhaustive`` commands (default :func:`all_commands`).
+    :return: commands, ``(b, n)``.
+    """
+    moves = np.asarray(moves, dtype=float)
+    b, n, m = moves.shape
+    x_hand = np.asarray(x_hand, dtype=float).reshape(b, m)
+    x_target = np.asarray(x_target, dtype=float).reshape(b, m)
+    adaptive = magnitude == 'adaptive'
+    if select == 'jointwise':
+        cand = CANDIDATES[None, None, :, None] * moves[:, :, None, :]  # (b, n, 3, m)
+        tgt = x_target[:, None, None, :]
+        here = x_hand[:, None, None, :]
+        now = reward(x_hand, x_target)[:, None, None]
+        if adaptive:
+            frac = _best_fraction(cand, tgt - here)
+            gain = reward(here + frac[..., None] * cand, tgt) - now
+        else:
+            gain = reward(here + cand, tgt) - now
+        if allowed is not None:
+            gain = np.where(allowed(CANDIDATES[None, None, :]), gain, -np.inf)
+        best = np.argmax(gain, axis=2)
+        command = CANDIDATES[best]
+        if adaptive:
+            command = command * np.take_along_axis(frac, best[..., None], axis=2)[..., 0]
+        return command
+    combos = all_commands(n) if combos is None else combos
+    cand = np.einsum('cn,bnm->bcm', combos, moves)  # (b, 3^n, m)
+    tgt = x_target[:, None, :]
+    here = x_hand[:, None, :]
+    now = reward(x_hand, x_target)[:, None]
+    if adaptive:
+        frac = _best_fraction(cand, tgt - here)
+        gain = reward(here + frac[..., None] * cand, tgt) - now
+    else:
+        gain = reward(here + cand, tgt) - now
+    if allowed is not None:
+        gain = np.where(allowed(combos[None]).all(axis=2), gain, -np.inf)
+    best = np.argmax(gain, axis=1)
+    command = combos[best]
+    if adaptive:
+        command = command * frac[np.arange(b), best][:, None]
+    return command
