@@ -39,8 +39,8 @@ import sys
 import time
 
 from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
-from katana_sm.core.recorder import StopRecorder
-from katana_sm.nodes._edge import BadMessage, read_diagnostics, read_point, stamp_ns
+from katana_sm.metrics_feed import MetricsFeed
+from katana_sm.nodes._edge import BadMessage
 from katana_sm.nodes.metrics_recorder import CSV_FIELDS
 from katana_sm.ros.bag_read import BagError, open_bag
 import numpy as np
@@ -103,56 +103,36 @@ def check_topics(bag, arms=DEFAULT_ARMS, store=None, hand=HAND_TOPIC):
                                 f'has {ours}: a different {found.msgtype}, refused')
 
 
-class Replay:
+class Replay(MetricsFeed):
     """
     What :class:`katana_sm.nodes.metrics_recorder.MetricsRecorder` does with its messages.
 
-    The same callbacks, the same :class:`StopRecorder`, the same model naming; fed from
-    a bag instead of DDS.
+    The same :class:`~katana_sm.metrics_feed.MetricsFeed` (the same stop recorder, the
+    same model naming), fed from a bag instead of DDS; malformed messages are kept as
+    warnings instead of logged.
 
     :param arms: arm namespaces, e.g. ``('/as', '/dsm', '/rl')``.
     """
 
     def __init__(self, arms=DEFAULT_ARMS):
-        self.arms = [a.rstrip('/') for a in arms]
-        self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
-        self.recorder = StopRecorder(self.arms)
+        super().__init__(arms)
         self.rows = []
         self.dropped = []
-        self.open_evaluation = None
 
     def on_hand(self, arm, msg):
         try:
-            self.recorder.hand(arm, stamp_ns(msg.header), read_point(msg, 'hand_position'))
+            self.hand(arm, msg)
         except BadMessage as err:
             self.dropped.append(f'a malformed hand_position of {arm}: {err}')
 
     def on_metrics(self, arm, msg):
-        for name, values in read_diagnostics(msg).items():
-            if 'neurons' in values:
-                self.models[arm] = name
-                self.recorder.neurons(arm, int(values['neurons']))
+        self.metrics(arm, msg)
 
     def on_event(self, msg):
-        events = read_diagnostics(msg).get('reaching_task')
-        if not events:
-            return
-        kind = events.get('event')
         try:
-            if kind == 'start':
-                self.recorder.start(int(events['step']), events['tool'] == 'True')
-                self.open_evaluation = (int(events['step']), events['tool'] == 'True')
-            elif kind == 'stop':
-                target = np.array([float(events[k]) for k in ('x', 'y', 'z')])
-                self.recorder.stop(int(events['stamp_ns']), target)
-            elif kind == 'end':
-                rows = self.recorder.end()
-                for row in rows:
-                    row['model'] = self.models.get(row['model'], row['model'])
-                self.rows.extend(rows)
-                self.open_evaluation = None
-        except (KeyError, ValueError) as err:
-            self.dropped.append(f'a malformed event {events}: {err}')
+            self.rows.extend(self.event(msg))
+        except BadMessage as err:
+            self.dropped.append(f'a {err}')
 
 
 def replay(bag, arms=DEFAULT_ARMS, store=None, hand=HAND_TOPIC):

@@ -18,7 +18,8 @@
 It listens to ``/experiment/events`` (evaluation start, stop ends, evaluation
 end), to each arm's ``hand_position`` and to each controller's ``metrics``
 (its neuron count), pairs every stop's target with every hand at the stop's
-stamp (:class:`katana_sm.core.recorder.StopRecorder`), and at the end of each
+stamp (:class:`katana_sm.metrics_feed.MetricsFeed`, shared with the bag analysis),
+and at the end of each
 evaluation appends one row per model to ``csv_path`` and publishes the rows on
 ``metrics`` (``diagnostic_msgs/DiagnosticArray``).
 """
@@ -26,9 +27,8 @@ evaluation appends one row per model to ``csv_path`` and publishes the rows on
 import csv
 import os
 
-from katana_sm.core.recorder import StopRecorder
-from katana_sm.nodes._edge import (BadMessage, make_diagnostics, read_diagnostics, read_point,
-                                   stamp_ns)
+from katana_sm.metrics_feed import MetricsFeed
+from katana_sm.nodes._edge import BadMessage, make_diagnostics
 from katana_sm.ros.interface import Node, run
 import numpy as np
 
@@ -45,9 +45,8 @@ class MetricsRecorder(Node):
                                      'csv_path': 'metrics.csv'})
         self.check_parameters()  # before csv_path is truncated: a typo must not cost results
         self.params = p
-        self.arms = [a.rstrip('/') for a in p['arms']]
-        self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
-        self.recorder = StopRecorder(self.arms)
+        self.feed = MetricsFeed(p['arms'])
+        self.arms = self.feed.arms
         self.pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray', 'metrics')
         self.create_subscription('diagnostic_msgs/msg/DiagnosticArray', '/experiment/events',
                                  self.on_event, depth=1000)
@@ -64,37 +63,24 @@ class MetricsRecorder(Node):
 
     def on_hand(self, arm, msg):
         try:
-            self.recorder.hand(arm, stamp_ns(msg.header), read_point(msg, 'hand_position'))
+            self.feed.hand(arm, msg)
         except BadMessage as err:
             self.logger.warning(f'dropped malformed hand_position of {arm}: {err}',
                                 throttle_duration_sec=2.0)
 
     def on_metrics(self, arm, msg):
-        for name, values in read_diagnostics(msg).items():
-            if 'neurons' in values:
-                self.models[arm] = name
-                self.recorder.neurons(arm, int(values['neurons']))
+        self.feed.metrics(arm, msg)
 
     def on_event(self, msg):
-        events = read_diagnostics(msg).get('reaching_task')
-        if not events:
-            return
-        kind = events.get('event')
         try:
-            if kind == 'start':
-                self.recorder.start(int(events['step']), events['tool'] == 'True')
-            elif kind == 'stop':
-                target = np.array([float(events[k]) for k in ('x', 'y', 'z')])
-                self.recorder.stop(int(events['stamp_ns']), target)
-            elif kind == 'end':
-                self.write(self.recorder.end())
-        except (KeyError, ValueError) as err:
-            self.logger.warning(f'dropped a malformed event {events}: {err}',
-                                throttle_duration_sec=2.0)
+            rows = self.feed.event(msg)
+        except BadMessage as err:
+            self.logger.warning(f'dropped a {err}', throttle_duration_sec=2.0)
+            return
+        if rows:
+            self.write(rows)
 
     def write(self, rows):
-        for row in rows:
-            row['model'] = self.models.get(row['model'], row['model'])
         if self.params['csv_path']:
             with open(self.params['csv_path'], 'a', newline='', encoding='utf-8') as stream:
                 writer = csv.writer(stream)

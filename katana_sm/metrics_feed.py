@@ -1,0 +1,80 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A reaching experiment's messages into a :class:`~katana_sm.core.recorder.StopRecorder`.
+
+The one piece the live ``metrics_recorder`` node and the bag analysis share, so that
+they compute the same numbers from the same messages: each arm's ``hand_position``,
+each controller's ``metrics`` (its neuron count and model name) and the reaching
+task's ``/experiment/events``.
+"""
+
+from katana_sm.core.recorder import StopRecorder
+from katana_sm.nodes._edge import BadMessage, read_diagnostics, read_point, stamp_ns
+import numpy as np
+
+
+class MetricsFeed:
+    """
+    Feed messages to a stop recorder; rows come out when an evaluation ends.
+
+    :param arms: arm namespaces, e.g. ``('/as', '/dsm', '/rl')``.
+    """
+
+    def __init__(self, arms):
+        self.arms = [a.rstrip('/') for a in arms]
+        self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
+        self.recorder = StopRecorder(self.arms)
+        #: ``(step, tool)`` of an evaluation that started and has not ended, or None.
+        self.open_evaluation = None
+
+    def hand(self, arm, msg):
+        """Take a ``geometry_msgs/PointStamped`` hand of ``arm``; raise BadMessage if malformed."""
+        self.recorder.hand(arm, stamp_ns(msg.header), read_point(msg, 'hand_position'))
+
+    def metrics(self, arm, msg):
+        """Take a controller's ``metrics`` (``diagnostic_msgs/DiagnosticArray``)."""
+        for name, values in read_diagnostics(msg).items():
+            if 'neurons' in values:
+                self.models[arm] = name
+                self.recorder.neurons(arm, int(values['neurons']))
+
+    def event(self, msg):
+        """
+        Take a reaching task's event; return the rows of an evaluation that just ended.
+
+        :return: one row per model (named as the controllers report), or ``[]``.
+        :raises BadMessage: for a malformed event.
+        """
+        events = read_diagnostics(msg).get('reaching_task')
+        if not events:
+            return []
+        kind = events.get('event')
+        try:
+            if kind == 'start':
+                self.open_evaluation = (int(events['step']), events['tool'] == 'True')
+                self.recorder.start(*self.open_evaluation)
+            elif kind == 'stop':
+                target = np.array([float(events[k]) for k in ('x', 'y', 'z')])
+                self.recorder.stop(int(events['stamp_ns']), target)
+            elif kind == 'end':
+                rows = self.recorder.end()
+                self.open_evaluation = None
+                for row in rows:
+                    row['model'] = self.models.get(row['model'], row['model'])
+                return rows
+        except (KeyError, ValueError) as err:
+            raise BadMessage(f'malformed event {events}: {err}') from None
+        return []
