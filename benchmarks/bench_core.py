@@ -55,12 +55,17 @@ def run(quick=False):
         points = _walk(rng, n) + rng.normal(0.0, 0.002, (n, 4))
         saw = SAW(4)
         start = time.perf_counter()
+        recruit_s = 0.0
         for p in points:
-            # as in learning: search the winner, then recruit (the index is rebuilt
-            # whenever its unindexed tail grows too long, which this includes)
+            # as in learning: search the winner, then recruit; the index is rebuilt
+            # when its unindexed tail grows too long (timed with the recruitment)
             saw.winner(p)
+            t0 = time.perf_counter()
             saw.recruit(p)
-        recruit_s = (time.perf_counter() - start) / n
+            saw._refresh_index()
+            recruit_s += time.perf_counter() - t0
+        step_s = (time.perf_counter() - start) / n
+        recruit_s /= n
         queries = points[rng.integers(0, n, 200)] + rng.normal(0.0, 0.01, (200, 4))
         # Memory in a separate pass: tracemalloc slows every allocation down.
         tracemalloc.start()
@@ -78,9 +83,11 @@ def run(quick=False):
         rows += [
             {'benchmark': 'winner search', 'case': f'{n} neurons, 4-D', 'value': search * 1e3,
              'unit': 'ms', 'baseline': naive * 1e3, 'target': '<= 0.2 at 1e5'},
-            {'benchmark': 'search + recruit (amortised)', 'case': f'{n} neurons',
-             'value': recruit_s * 1e6, 'unit': 'us/neuron', 'baseline': None,
-             'target': 'flat in n'},
+            {'benchmark': 'recruitment incl. index rebuilds (amortised)',
+             'case': f'{n} neurons', 'value': recruit_s * 1e6, 'unit': 'us/neuron',
+             'baseline': None, 'target': 'O(1)'},
+            {'benchmark': 'learning step: search + recruit', 'case': f'{n} neurons',
+             'value': step_s * 1e6, 'unit': 'us', 'baseline': None, 'target': None},
             {'benchmark': 'memory held (prototypes + index)', 'case': f'{n} neurons',
              'value': current / n, 'unit': 'B/neuron', 'baseline': 4 * 8, 'target': 'O(n)'},
         ]
