@@ -154,18 +154,9 @@ def image_rows(repeat):
 
 
 def run(quick=False):
-    # A domain of its own (100..232), and the loopback configuration whatever the caller set.
-    saved = {k: os.environ.get(k) for k in (dds_config.DOMAIN_ID_ENV, dds_config.RANGE_ENV)}
-    os.environ[dds_config.DOMAIN_ID_ENV] = str(100 + os.getpid() % 133)
-    os.environ.pop(dds_config.RANGE_ENV, None)
-    try:
+    # A domain of its own, and the loopback configuration whatever the caller set.
+    with dds_config.loopback_environment(dds_config.private_domain_id()):
         times = round_trip_us(300 if quick else 3000)
-    finally:
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
     rows = [_row('JointState (6 joints) round trip, 2 processes, p50', float(np.median(times)),
                  'us'),
             _row('JointState (6 joints) round trip, 2 processes, p99',

@@ -333,38 +333,29 @@ def _stats(case, times, lost, baseline=None, targets=(None, None)):
 
 def run(quick=False):
     seconds = 2.0 if quick else 6.0
-    domain_id = 100 + (os.getpid() + DOMAIN_OFFSET) % (dds_config.MAX_DOMAIN_ID - 100 + 1)
-    saved = {k: os.environ.get(k) for k in (dds_config.DOMAIN_ID_ENV, dds_config.RANGE_ENV)}
-    os.environ[dds_config.DOMAIN_ID_ENV] = str(domain_id)
-    os.environ.pop(dds_config.RANGE_ENV, None)
+    domain_id = dds_config.private_domain_id(DOMAIN_OFFSET)
     env = _child_env(domain_id)
     load = os.getloadavg()[0]
-    try:
-        with tempfile.TemporaryDirectory(prefix='bench_latency_') as tmp:
-            started = time.perf_counter()
-            model = build_model()
-            build_s = time.perf_counter() - started
-            checkpoint = os.path.join(tmp, 'dsm.npz')
-            save_checkpoint(checkpoint, model)
-            compute, compute_cpu = model_cycle_ms(model, 200 if quick else 1000)
-            with open(os.path.join(tmp, 'children.log'), 'wb') as log:
-                raw, raw_lost = measure_raw(env, seconds, log)
-                echo = NodeSpec('benchmarks.bench_latency', namespace=NAMESPACE)
-                node, node_lost = measure_node(echo, env, seconds, log)
-                controller = NodeSpec(
-                    'katana_sm.nodes.dsm_controller', namespace=NAMESPACE,
-                    parameters=(('mode', 'realtime'), ('checkpoint', checkpoint),
-                                ('checkpoint_period_s', 1e5)))
-                ctrl, ctrl_lost = measure_node(controller, env, seconds, log, reach=True)
-            if not len(ctrl):
-                with open(os.path.join(tmp, 'children.log')) as stream:
-                    raise RuntimeError('the controller never answered:\n' + stream.read())
-    finally:
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+    with dds_config.loopback_environment(domain_id), \
+            tempfile.TemporaryDirectory(prefix='bench_latency_') as tmp:
+        started = time.perf_counter()
+        model = build_model()
+        build_s = time.perf_counter() - started
+        checkpoint = os.path.join(tmp, 'dsm.npz')
+        save_checkpoint(checkpoint, model)
+        compute, compute_cpu = model_cycle_ms(model, 200 if quick else 1000)
+        with open(os.path.join(tmp, 'children.log'), 'wb') as log:
+            raw, raw_lost = measure_raw(env, seconds, log)
+            echo = NodeSpec('benchmarks.bench_latency', namespace=NAMESPACE)
+            node, node_lost = measure_node(echo, env, seconds, log)
+            controller = NodeSpec(
+                'katana_sm.nodes.dsm_controller', namespace=NAMESPACE,
+                parameters=(('mode', 'realtime'), ('checkpoint', checkpoint),
+                            ('checkpoint_period_s', 1e5)))
+            ctrl, ctrl_lost = measure_node(controller, env, seconds, log, reach=True)
+        if not len(ctrl):
+            with open(os.path.join(tmp, 'children.log')) as stream:
+                raise RuntimeError('the controller never answered:\n' + stream.read())
     neurons = f'DSM {model.n_neurons // 1000}k neurons ({NEURONS_PER_LAYER} per layer)'
     rows = _stats(f'joint_states -> command, {neurons}, 100 Hz', ctrl, ctrl_lost, raw,
                   ('<= 1', '<= 5'))

@@ -27,7 +27,7 @@ from katana_sm.ros import bag
 from katana_sm.ros.bag_read import _scan_mcap, open_bag
 from katana_sm.ros.msg import message_class
 import pytest
-from test_bag_support import pin_loopback_domain, read_csv, restore, SHORT_YAML, \
+from test_bag_support import loopback_domain, read_csv, SHORT_YAML, \
     TEST_DOMAIN_ID
 import yaml
 
@@ -38,9 +38,8 @@ INFINITE = {'sec': 9223372036, 'nsec': 854775807}
 
 @pytest.fixture(scope='module', autouse=True)
 def loopback_bag_domain():
-    saved = pin_loopback_domain()
-    yield TEST_DOMAIN_ID
-    restore(saved)
+    with loopback_domain() as domain:
+        yield domain
 
 
 def record_demo(tmp, storage, tool_at):

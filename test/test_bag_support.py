@@ -35,7 +35,7 @@ from rosbags.typesys import get_typestore, Stores
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 DOMAIN_OFFSET = 50
-TEST_DOMAIN_ID = 100 + (os.getpid() + DOMAIN_OFFSET) % (dds_config.MAX_DOMAIN_ID - 100 + 1)
+TEST_DOMAIN_ID = dds_config.private_domain_id(DOMAIN_OFFSET)
 STORE = get_typestore(Stores.ROS2_JAZZY)
 
 #: The demo graph shortened further: 400 babbling steps, an evaluation every 200 of
@@ -101,22 +101,9 @@ def dds_env(**extra):
     return env
 
 
-def pin_loopback_domain():
-    """Pin this process to the test domain on loopback; return the previous values."""
-    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', dds_config.RANGE_ENV,
-                                            'CYCLONEDDS_URI')}
-    os.environ['ROS_DOMAIN_ID'] = str(TEST_DOMAIN_ID)
-    os.environ.pop(dds_config.RANGE_ENV, None)
-    os.environ['CYCLONEDDS_URI'] = dds_config.LOCALHOST_XML
-    return saved
-
-
-def restore(saved):
-    for key, value in saved.items():
-        if value is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = value
+def loopback_domain():
+    """Pin this process to the test domain on loopback (a context manager)."""
+    return dds_config.loopback_environment(TEST_DOMAIN_ID)
 
 
 def _die_with_parent():

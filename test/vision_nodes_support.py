@@ -36,7 +36,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 #: test/ros uses offset 0 and test/nodes 67 on ``100 + (pid + offset) % 133``.
 DOMAIN_OFFSET = 33
-TEST_DOMAIN_ID = 100 + (os.getpid() + DOMAIN_OFFSET) % (dds_config.MAX_DOMAIN_ID - 100 + 1)
+TEST_DOMAIN_ID = dds_config.private_domain_id(DOMAIN_OFFSET)
 JOINTS = ('katana_motor1_pan_joint', 'katana_motor2_lift_joint',
           'katana_motor3_lift_joint', 'katana_motor4_lift_joint')
 
@@ -44,19 +44,8 @@ JOINTS = ('katana_motor1_pan_joint', 'katana_motor2_lift_joint',
 @contextlib.contextmanager
 def loopback_domain():
     """Pin this process to the loopback configuration and the private domain."""
-    keys = ('ROS_DOMAIN_ID', dds_config.RANGE_ENV, 'CYCLONEDDS_URI')
-    saved = {k: os.environ.get(k) for k in keys}
-    os.environ['ROS_DOMAIN_ID'] = str(TEST_DOMAIN_ID)
-    os.environ.pop(dds_config.RANGE_ENV, None)
-    os.environ['CYCLONEDDS_URI'] = dds_config.LOCALHOST_XML
-    try:
-        yield TEST_DOMAIN_ID
-    finally:
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+    with dds_config.loopback_environment(TEST_DOMAIN_ID) as domain:
+        yield domain
 
 
 def node_env():

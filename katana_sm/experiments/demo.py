@@ -41,7 +41,7 @@ def _domain_id():
     value = os.environ.get('ROS_DOMAIN_ID')
     if value:
         return int(value)
-    return 100 + os.getpid() % (dds_config.MAX_DOMAIN_ID - 100 + 1)
+    return dds_config.private_domain_id()
 
 
 def run_graph(out_dir, seed, log):

@@ -31,6 +31,7 @@ Environment:
     ``CYCLONEDDS_URI`` is ignored so a stray setting cannot open the network.
 """
 
+import contextlib
 import os
 
 DOMAIN_ID_ENV = 'ROS_DOMAIN_ID'
@@ -98,3 +99,40 @@ def config_xml(environ=None):
     if discovery_range(environ) == 'localhost':
         return LOCALHOST_XML
     return environ.get('CYCLONEDDS_URI') or None
+
+
+def private_domain_id(offset=0, pid=None):
+    """
+    Return a domain id of this process's own, for a test run, a benchmark or the demo.
+
+    It is derived from the pid in 100..232, clear of the default 0 and of the small ids
+    people pick by hand; distinct ``offset`` values keep different suites of one run
+    apart.
+    """
+    pid = os.getpid() if pid is None else pid
+    return 100 + (pid + offset) % (MAX_DOMAIN_ID - 100 + 1)
+
+
+@contextlib.contextmanager
+def loopback_environment(domain):
+    """
+    Pin ``os.environ`` to ``domain`` on loopback (what child processes inherit), then restore.
+
+    ``KATANA_SM_DDS_RANGE`` is removed and ``CYCLONEDDS_URI`` set to the loopback XML,
+    so even a raw Cyclone participant stays on ``lo``.
+
+    :return: a context manager yielding ``domain``.
+    """
+    keys = (DOMAIN_ID_ENV, RANGE_ENV, 'CYCLONEDDS_URI')
+    saved = {key: os.environ.get(key) for key in keys}
+    os.environ[DOMAIN_ID_ENV] = str(domain)
+    os.environ.pop(RANGE_ENV, None)
+    os.environ['CYCLONEDDS_URI'] = LOCALHOST_XML
+    try:
+        yield domain
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value

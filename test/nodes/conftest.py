@@ -21,8 +21,6 @@ the probe in this process and every node process (which inherits the environment
 gets it again explicitly) stays on ``lo``.
 """
 
-import os
-
 from katana_sm.ros import dds_config
 from nodes_support import node_spec, NodeProcess, Probe, TEST_DOMAIN_ID
 import pytest
@@ -31,17 +29,8 @@ import pytest
 @pytest.fixture(scope='session', autouse=True)
 def loopback_node_domain():
     """Pin ROS_DOMAIN_ID and the loopback configuration for the node tests."""
-    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', dds_config.RANGE_ENV,
-                                            'CYCLONEDDS_URI')}
-    os.environ['ROS_DOMAIN_ID'] = str(TEST_DOMAIN_ID)
-    os.environ.pop(dds_config.RANGE_ENV, None)
-    os.environ['CYCLONEDDS_URI'] = dds_config.LOCALHOST_XML
-    yield TEST_DOMAIN_ID
-    for key, value in saved.items():
-        if value is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = value
+    with dds_config.loopback_environment(TEST_DOMAIN_ID) as domain:
+        yield domain
 
 
 @pytest.fixture

@@ -35,7 +35,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 #: test/ros uses ``100 + pid % 133``; this offset keeps the two apart in one session.
 DOMAIN_OFFSET = 67
-TEST_DOMAIN_ID = 100 + (os.getpid() + DOMAIN_OFFSET) % (dds_config.MAX_DOMAIN_ID - 100 + 1)
+TEST_DOMAIN_ID = dds_config.private_domain_id(DOMAIN_OFFSET)
 
 JOINTS = ('katana_motor1_pan_joint', 'katana_motor2_lift_joint',
           'katana_motor3_lift_joint', 'katana_motor4_lift_joint')

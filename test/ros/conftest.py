@@ -30,7 +30,7 @@ import pytest
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 FAKE_RCLPY = os.path.join(ROOT, 'test', 'fake_rclpy')
-TEST_DOMAIN_ID = 100 + os.getpid() % (dds_config.MAX_DOMAIN_ID - 100 + 1)
+TEST_DOMAIN_ID = dds_config.private_domain_id()
 
 
 def child_env(backend=None, fake_rclpy=False, **extra):
@@ -48,17 +48,8 @@ def child_env(backend=None, fake_rclpy=False, **extra):
 @pytest.fixture(scope='session', autouse=True)
 def loopback_test_domain():
     """Pin ROS_DOMAIN_ID and the loopback configuration for the whole run."""
-    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', dds_config.RANGE_ENV,
-                                            'CYCLONEDDS_URI')}
-    os.environ['ROS_DOMAIN_ID'] = str(TEST_DOMAIN_ID)
-    os.environ.pop(dds_config.RANGE_ENV, None)
-    os.environ['CYCLONEDDS_URI'] = dds_config.LOCALHOST_XML
-    yield TEST_DOMAIN_ID
-    for key, value in saved.items():
-        if value is None:
-            os.environ.pop(key, None)
-        else:
-            os.environ[key] = value
+    with dds_config.loopback_environment(TEST_DOMAIN_ID) as domain:
+        yield domain
 
 
 @pytest.fixture
