@@ -21,28 +21,11 @@ is removed and ``CYCLONEDDS_URI`` set to the loopback XML, so even a raw Cyclone
 participant (and every child process, which inherits the environment) stays on ``lo``.
 """
 
-import os
 import sys
 
 from katana_sm.ros import dds_config
 import pytest
-
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
-FAKE_RCLPY = os.path.join(ROOT, 'test', 'fake_rclpy')
-TEST_DOMAIN_ID = dds_config.private_domain_id()
-
-
-def child_env(backend=None, fake_rclpy=False, **extra):
-    """Environment for a child process: this domain, loopback, our paths on PYTHONPATH."""
-    env = dict(os.environ)
-    paths = [ROOT, HERE] + ([FAKE_RCLPY] if fake_rclpy else [])
-    env['PYTHONPATH'] = os.pathsep.join(paths)
-    env.pop('KATANA_SM_BACKEND', None)
-    if backend:
-        env['KATANA_SM_BACKEND'] = backend
-    env.update({k: str(v) for k, v in extra.items()})
-    return env
+from ros_support import TEST_DOMAIN_ID
 
 
 @pytest.fixture(scope='session', autouse=True)

@@ -20,8 +20,8 @@ import signal
 import subprocess
 import sys
 
-from conftest import child_env, HERE
 import pytest
+from ros_support import child_env, HERE
 
 # Child processes are involved: fail rather than hang if one never answers.
 pytestmark = pytest.mark.timeout(180)

@@ -19,13 +19,13 @@ import subprocess
 import sys
 import time
 
-from conftest import child_env, HERE
 from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsParticipant
 from cyclonedds.builtin import BuiltinTopicDcpsPublication
 from cyclonedds.qos import Policy
 from echo_peer import topic_suffix
 from katana_sm.ros import backend_dds, interface
 import pytest
+from ros_support import child_env, HERE
 from samples import samples
 
 # Child processes are involved: fail rather than hang if one never answers.

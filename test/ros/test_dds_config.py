@@ -17,9 +17,9 @@
 import os
 import xml.etree.ElementTree as ElementTree
 
-from conftest import TEST_DOMAIN_ID
 from katana_sm.ros import dds_config
 import pytest
+from ros_support import TEST_DOMAIN_ID
 
 NS = {'c': 'https://cdds.io/config'}
 

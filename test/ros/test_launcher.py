@@ -20,9 +20,9 @@ import subprocess
 import sys
 import time
 
-from conftest import child_env
 from katana_sm.ros.launcher import Launcher, NodeSpec
 import pytest
+from ros_support import child_env
 
 # Child processes are involved: fail rather than hang if one never answers.
 pytestmark = pytest.mark.timeout(180)
