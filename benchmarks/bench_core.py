@@ -57,12 +57,11 @@ def run(quick=False):
         start = time.perf_counter()
         recruit_s = 0.0
         for p in points:
-            # as in learning: search the winner, then recruit; the index is rebuilt
-            # when its unindexed tail grows too long (timed with the recruitment)
+            # as in learning: search the winner, then recruit (which regrids the
+            # index when the layer has doubled: timed with the recruitment)
             saw.winner(p)
             t0 = time.perf_counter()
             saw.recruit(p)
-            saw._refresh_index()
             recruit_s += time.perf_counter() - t0
         step_s = (time.perf_counter() - start) / n
         recruit_s /= n
@@ -83,7 +82,7 @@ def run(quick=False):
         rows += [
             {'benchmark': 'winner search', 'case': f'{n} neurons, 4-D', 'value': search * 1e3,
              'unit': 'ms', 'baseline': naive * 1e3, 'target': '<= 0.2 at 1e5'},
-            {'benchmark': 'recruitment incl. index rebuilds (amortised)',
+            {'benchmark': 'recruitment incl. regrids (amortised)',
              'case': f'{n} neurons', 'value': recruit_s * 1e6, 'unit': 'us/neuron',
              'baseline': None, 'target': 'O(1)'},
             {'benchmark': 'learning step: search + recruit', 'case': f'{n} neurons',

@@ -83,9 +83,76 @@ def test_adapting_a_prototype_moves_it_and_keeps_winners_exact():
     saw = SAW(2)
     for p in rng.random((2000, 2)):
         saw.recruit(p)
-    saw.winner([0.5, 0.5])  # builds the index
     saw.adapt(0, [0.5, 0.5], 1.0)
-    assert saw.winner([0.5, 0.5])[1] == pytest.approx(1.0)
+    assert saw.winner([0.5, 0.5]) == (0, pytest.approx(1.0))
+    # Many small moves, some across cells and far outside the grid's spread.
+    for k in rng.integers(0, 2000, 300):
+        saw.adapt(int(k), rng.random(2) * 3.0 - 1.0, float(rng.random()))
+    protos = saw.prototypes.copy()
+    for q in rng.random((100, 2)) * 3.0 - 1.0:
+        assert saw.winner(q)[0] == naive_winner(protos, q)[0]
+
+
+def _walk(rng, n, dims, step=0.01):
+    return np.mod(np.cumsum(rng.integers(-1, 2, (n, dims)) * step, axis=0) + 0.5, 1.0)
+
+
+@pytest.mark.parametrize('case', ['walk 4-D', 'walk 3-D', 'duplicates', '1-D', '6-D',
+                                  'cluster and outliers', 'far queries'])
+def test_grid_winner_is_the_oldest_nearest_as_in_a_full_scan(case):
+    # The grid search is exact: the same neuron as argmin over all prototypes
+    # (which returns the oldest of equally near ones), whatever the layout.
+    rng = np.random.default_rng(7)
+    points = {
+        'walk 4-D': lambda: _walk(rng, 6000, 4) + rng.normal(0.0, 0.002, (6000, 4)),
+        'walk 3-D': lambda: _walk(rng, 6000, 3),
+        'duplicates': lambda: np.repeat(rng.random((2000, 4)), 3, axis=0),
+        '1-D': lambda: rng.random((3000, 1)),
+        '6-D': lambda: rng.random((4000, 6)),
+        'cluster and outliers': lambda: np.concatenate(
+            [rng.normal(0.5, 1e-4, (3000, 4)), rng.random((30, 4)) * 100.0]),
+        'far queries': lambda: rng.random((3000, 4)),
+    }[case]()
+    dims = points.shape[1]
+    saw = SAW(dims)
+    for p in points:
+        saw.recruit(p)
+    assert saw._grid is not None
+    queries = np.concatenate([
+        points[rng.integers(0, len(points), 40)] + rng.normal(0.0, 0.01, (40, dims)),
+        points[rng.integers(0, len(points), 10)],
+        rng.random((20, dims)) * (30.0 if case == 'far queries' else 3.0) - 1.0])
+    for q in queries:
+        k, a = saw.winner(q)
+        k_ref, a_ref = naive_winner(points, q)
+        assert k == k_ref
+        assert a == pytest.approx(a_ref, abs=1e-12)
+    # A batch large enough to go through the grid rather than a full scan.
+    batch = np.tile(queries, (12, 1))
+    assert len(batch) * len(points) > 2_000_000
+    ks, _ = saw.winners(batch)
+    assert ks.tolist() == [naive_winner(points, q)[0] for q in queries] * 12
+
+
+def test_the_grid_is_rebuilt_only_when_the_layer_doubles(monkeypatch):
+    # Amortised O(1) recruitment: each regrid costs O(n) and comes after n/2
+    # recruitments at least, so 10^5 recruitments trigger about log2(10^5/1024) of them.
+    saw = SAW(4)
+    sizes = []
+    regrid = saw._regrid
+
+    def counting():
+        sizes.append(len(saw))
+        regrid()
+
+    monkeypatch.setattr(saw, '_regrid', counting)
+    for p in _walk(np.random.default_rng(3), 100_000, 4):
+        saw.recruit(p)
+    assert sizes[0] == 1025
+    assert all(b >= 2 * a for a, b in zip(sizes, sizes[1:]))
+    assert len(sizes) == 7
+    # Sized for the data: an occupied cell holds a few prototypes on average.
+    assert 1.0 <= len(saw) / len(saw._grid.cells) <= 10.0
 
 
 def test_wta_binarises_on_the_winner():

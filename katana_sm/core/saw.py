@@ -19,18 +19,226 @@ The activity of prototype ``k`` for an input ``e`` of ``N`` dimensions is
 ``A_k = 1 - (1/N) * sum_j |w_kj - e_j|`` (paper eq. 10), so the winner of the
 winner-takes-all (WTA) layer is the prototype nearest to ``e`` in L1 distance.
 
-Recruitment stores a prototype in a growing array (capacity doubling: amortised
-O(1) per neuron, memory O(neurons)). The winner search combines a k-d tree over
-the older prototypes with an exact scan of the recently recruited ones; the tree
-is rebuilt when the unindexed tail grows past a fraction of the indexed part, so
-its cost per recruited neuron stays a small constant times ``log N``.
+Recruitment stores a prototype in a growing array (capacity doubling) and files
+it in one cell of a uniform grid, a hash of cells over the first ``G = min(N, 4)``
+input dimensions: amortised O(1) per neuron, memory O(neurons). The grid's cell
+width is chosen again, in O(n), each time the layer doubles, so that an occupied
+cell holds a few prototypes whatever the layer's size and spread. The winner
+search is exact: it visits cells in shells of growing L1 distance from the input,
+skips any cell whose box is farther than the best prototype found so far (the
+L1 distance over ``G`` dimensions bounds the full one from below), and stops
+when no unvisited cell can hold a nearer one. Ties go to the oldest prototype,
+as in a plain scan.
 """
 
+import itertools
+import math
+
 import numpy as np
-from scipy.spatial import cKDTree
 
 # Below this many prototypes a plain scan is faster than any index.
 _SCAN_LIMIT = 1024
+# The grid covers at most this many input dimensions (cells to visit grow as 3^G).
+_GRID_DIMS = 4
+# Shells 0.._SHELLS of cells are visited by offset; beyond, the occupied cells are scanned.
+_SHELLS = 2
+# Prototypes an occupied cell should hold on average.
+_OCCUPANCY = 3.0
+# A batch of inputs is scanned in full below this many (input, prototype) pairs.
+_BATCH_SCAN = 2_000_000
+
+
+def _shell_tables(g):
+    """
+    Return the cell offsets of shells ``0.._SHELLS`` around a cell, for ``g`` dimensions.
+
+    Shell ``s`` holds the offsets ``o`` with ``sum_j max(0, |o_j| - 1) == s``: any
+    point of such a cell is at least ``s`` cell widths (L1) from any point of the
+    centre cell. For an input at fraction ``f`` (in ``[0, 1)^g``) of its cell, the
+    L1 distance to the box of the cell at ``o``, in cell widths, is
+    ``base + slope @ f`` with ``base_j = o_j`` if ``o_j > 0``, ``-o_j - 1`` if
+    ``o_j < 0``, else 0, and ``slope_j = -1, +1, 0`` likewise.
+
+    :return: list over shells of ``(offsets (m, g) int64, base (m,), slope (m, g))``.
+    """
+    r = _SHELLS + 1
+    grid = np.array(list(itertools.product(range(-r, r + 1), repeat=g)), dtype=np.int64)
+    shell = np.maximum(np.abs(grid) - 1, 0).sum(axis=1)
+    tables = []
+    for s in range(_SHELLS + 1):
+        o = grid[shell == s]
+        base = np.where(o > 0, o, np.where(o < 0, -o - 1, 0)).sum(axis=1).astype(float)
+        slope = np.where(o > 0, -1.0, np.where(o < 0, 1.0, 0.0))
+        tables.append((o, base, slope))
+    return tables
+
+
+class _Grid:
+    """
+    The hash of cells behind a :class:`SAW` (see the module's docstring).
+
+    Cell coordinates, relative to the cell of ``origin``, are packed into one int
+    key, ``bits`` per dimension. A prototype whose cell does not fit (far outside
+    the spread the grid was sized for) is kept in a short list that every search
+    scans, until the next regrid. Single inputs are handled in plain Python, which
+    beats numpy for a handful of coordinates.
+    """
+
+    def __init__(self, n_inputs):
+        self.g = min(n_inputs, _GRID_DIMS)
+        self.bits = min(21, 63 // self.g)
+        self.shifts = [self.bits * j for j in range(self.g)]
+        self.strides = np.int64(1) << np.array(self.shifts, dtype=np.int64)
+        self.offset = 1 << (self.bits - 1)
+        # Coordinates allowed in a key, with room for the shells' offsets either side.
+        self.limit = self.offset - _SHELLS - 2
+        self.tables = [((o @ self.strides), base, slope)
+                       for o, base, slope in _shell_tables(self.g)]
+        # The centre shell is visited whole: its keys' offsets as a plain list.
+        self.centre = self.tables[0][0].tolist()
+        self.h = None
+
+    def build(self, w, h_hint=None):
+        """Size the grid for the prototypes ``w`` and file them all: O(n)."""
+        x = w[:, :self.g]
+        n = len(x)
+        lo, hi = x.min(axis=0), x.max(axis=0)
+        extent = float(np.max(hi - lo))
+        # The smallest width whose cells all fit in a key.
+        h_min = max(extent / self.limit, 1e-12)
+        if h_hint is None:
+            # As if the prototypes filled their bounding box evenly.
+            volume = float(np.prod(np.maximum(hi - lo, extent / n + 1e-12)))
+            h_hint = (volume * _OCCUPANCY / n) ** (1.0 / self.g)
+        h = max(h_hint, h_min)
+        self.origin = lo
+        self.origin_list = lo.tolist()
+        for _ in range(8):
+            self.h = h
+            keys = self._keys(x)
+            ratio = _OCCUPANCY / (n / len(set(keys.tolist())))
+            if 0.67 < ratio < 1.5 or (ratio > 1.0 and h <= h_min):
+                break
+            h = max(h * float(np.clip(ratio, 0.25, 4.0)) ** (1.0 / self.g), h_min)
+        cells = {}
+        for k, key in enumerate(keys.tolist()):
+            members = cells.get(key)
+            if members is None:
+                cells[key] = [k]
+            else:
+                members.append(k)
+        self.far = cells.pop(-1, [])
+        self.cells = cells
+        self.cell_keys = list(cells)
+        self.cell_q = Rows(self.g, capacity=max(64, 2 * len(cells)))
+        self.cell_q.load(self._decode(np.array(self.cell_keys, dtype=np.int64)))
+
+    def _keys(self, x):
+        """Return the cell key of each row of ``x`` (``(n, g)``), -1 where it does not fit."""
+        q = np.floor((x - self.origin) / self.h)
+        fits = np.all(np.abs(q) <= self.limit, axis=1)
+        keys = (np.where(fits[:, None], q, 0).astype(np.int64) + self.offset) @ self.strides
+        return np.where(fits, keys, -1)
+
+    def _decode(self, keys):
+        mask = (1 << self.bits) - 1
+        return np.stack([((keys >> s) & mask) - self.offset for s in self.shifts],
+                        axis=-1).astype(float).reshape(-1, self.g)
+
+    def _cell(self, e):
+        """Return ``(q, key)`` of one input (a list of its first ``g`` coordinates)."""
+        h = self.h
+        q = [math.floor((x - o) / h) for x, o in zip(e, self.origin_list)]
+        if max(q) > self.limit or min(q) < -self.limit:
+            return q, -1
+        return q, sum((c + self.offset) << s for c, s in zip(q, self.shifts))
+
+    def _file(self, k, key, q):
+        if key < 0:
+            self.far.append(k)
+            return
+        members = self.cells.get(key)
+        if members is None:
+            self.cells[key] = [k]
+            self.cell_keys.append(key)
+            self.cell_q.append(q)
+        else:
+            members.append(k)
+
+    def add(self, k, e):
+        """File the new prototype ``k`` at ``e`` (a 1-D array): O(1)."""
+        q, key = self._cell(e[:self.g].tolist())
+        self._file(k, key, q)
+
+    def move(self, k, old, new):
+        """Re-file prototype ``k``, which moved from ``old`` to ``new`` (1-D arrays)."""
+        _, was = self._cell(old[:self.g].tolist())
+        q, key = self._cell(new[:self.g].tolist())
+        if key == was:
+            return
+        if was < 0:
+            self.far.remove(k)
+        else:
+            self.cells[was].remove(k)
+        self._file(k, key, q)
+
+    def nearest(self, w, e):
+        """Return ``(k, distance)`` of the prototype of ``w`` nearest to ``e`` (L1)."""
+        best, k = np.inf, -1
+        if self.far:
+            best, k = self._closest(w, e, self.far, best, k)
+        h = self.h
+        z = [(x - o) / h for x, o in zip(e[:self.g].tolist(), self.origin_list)]
+        q, base = self._cell(e[:self.g].tolist())
+        if base < 0:
+            return self._scan_cells(w, e, np.array(z), best, k)
+        get = self.cells.get
+        f = None
+        for s, (key_off, lb_base, lb_slope) in enumerate(self.tables):
+            if s * h > best:
+                return k, best
+            if best == np.inf:
+                keys = [base + o for o in self.centre] if s == 0 else \
+                    (key_off + base).tolist()
+            else:
+                if f is None:
+                    f = np.array(z) - q
+                lb = (lb_base + lb_slope @ f) * h
+                keys = (key_off[lb <= best] + base).tolist()
+            cand = list(itertools.chain.from_iterable(filter(None, map(get, keys))))
+            if cand:
+                best, k = self._closest(w, e, cand, best, k)
+        if (_SHELLS + 1) * h > best:
+            return k, best
+        return self._scan_cells(w, e, np.array(z), best, k)
+
+    @staticmethod
+    def _closest(w, e, cand, best, k):
+        """Fold the candidates ``cand`` (indices) into ``(best, k)``, ties to the oldest."""
+        cand = np.array(cand)
+        d = np.abs(w[cand] - e).sum(axis=1)
+        j = int(np.argmin(d))
+        m = float(d[j])
+        if m > best:
+            return best, k
+        # argmin gives the first of equal distances, not the oldest neuron.
+        oldest = int(cand[d == m].min())
+        return m, oldest if m < best else min(k, oldest)
+
+    def _scan_cells(self, w, e, z, best, k):
+        """Exact search over every occupied cell, for an input far from the grid's spread."""
+        if len(self.cell_q):
+            q = self.cell_q.array
+            lb = np.maximum(np.maximum(q - z, z - q - 1.0), 0.0).sum(axis=1) * self.h
+            keys = self.cell_keys
+            first = self.cells[keys[int(np.argmin(lb))]]
+            if first:
+                best, k = self._closest(w, e, first, best, k)
+            near = [keys[c] for c in np.flatnonzero(lb <= best).tolist()]
+            cand = list(itertools.chain.from_iterable(self.cells[c] for c in near))
+            if cand:
+                best, k = self._closest(w, e, cand, best, k)
+        return k, best
 
 
 class SAW:
@@ -50,8 +258,8 @@ class SAW:
         self.n_inputs = int(n_inputs)
         self._w = np.empty((max(int(capacity), 1), self.n_inputs))
         self._n = 0
-        self._tree = None
-        self._n_indexed = 0
+        self._grid = None
+        self._n_gridded = 0
 
     # -- storage ---------------------------------------------------------------
 
@@ -69,6 +277,9 @@ class SAW:
         """
         Recruit a neuron whose prototype is ``e`` (one-shot learning).
 
+        Amortised O(1): the storage doubles when full, and the grid is sized again
+        (in O(n)) when the layer has doubled since it last was.
+
         :param e: input, shape ``(n_inputs,)``.
         :return: index of the new neuron.
         """
@@ -77,19 +288,29 @@ class SAW:
             grown = np.empty((2 * len(self._w), self.n_inputs))
             grown[:self._n] = self._w[:self._n]
             self._w = grown
-        self._w[self._n] = e
+        k = self._n
+        self._w[k] = e
         self._n += 1
-        return self._n - 1
+        if self._grid is not None and self._n <= 2 * self._n_gridded:
+            self._grid.add(k, e)
+        elif self._n > _SCAN_LIMIT:
+            self._regrid()
+        return k
+
+    def _regrid(self):
+        hint = None if self._grid is None else self._grid.h
+        self._grid = _Grid(self.n_inputs)
+        self._grid.build(self._w[:self._n], hint)
+        self._n_gridded = self._n
 
     def adapt(self, k, e, rate):
         """Move prototype ``k`` toward ``e`` by ``rate`` (paper eq. 11)."""
         if rate == 0.0:
             return
+        old = self._w[k].copy()
         self._w[k] += rate * (np.asarray(e, dtype=float) - self._w[k])
-        # A moved prototype invalidates the index that holds it.
-        if k < self._n_indexed:
-            self._tree = None
-            self._n_indexed = 0
+        if self._grid is not None:
+            self._grid.move(k, old, self._w[k])
 
     def load(self, prototypes):
         """Replace all prototypes (used when restoring a checkpoint)."""
@@ -97,18 +318,12 @@ class SAW:
         self._w = np.empty((max(64, len(prototypes)), self.n_inputs))
         self._w[:len(prototypes)] = prototypes
         self._n = len(prototypes)
-        self._tree = None
-        self._n_indexed = 0
+        self._grid = None
+        self._n_gridded = 0
+        if self._n > _SCAN_LIMIT:
+            self._regrid()
 
     # -- winner search ---------------------------------------------------------
-
-    def _refresh_index(self):
-        tail = self._n - self._n_indexed
-        if self._n <= _SCAN_LIMIT:
-            return
-        if self._tree is None or tail > max(_SCAN_LIMIT, self._n_indexed // 32):
-            self._tree = cKDTree(self._w[:self._n].copy())
-            self._n_indexed = self._n
 
     def winner(self, e):
         """
@@ -120,19 +335,12 @@ class SAW:
         if self._n == 0:
             return -1, 0.0
         e = np.asarray(e, dtype=float).reshape(self.n_inputs)
-        self._refresh_index()
-        if self._tree is None:
+        if self._grid is None:
             d = np.abs(self._w[:self._n] - e).sum(axis=1)
             k = int(np.argmin(d))
             best = d[k]
         else:
-            best, k = self._tree.query(e, p=1)
-            k = int(k)
-            if self._n > self._n_indexed:
-                d = np.abs(self._w[self._n_indexed:self._n] - e).sum(axis=1)
-                j = int(np.argmin(d))
-                if d[j] < best:
-                    best, k = d[j], self._n_indexed + j
+            k, best = self._grid.nearest(self._w, e)
         return k, 1.0 - float(best) / self.n_inputs
 
     def winners(self, inputs):
@@ -147,18 +355,16 @@ class SAW:
         n_samples = len(inputs)
         if self._n == 0:
             return np.full(n_samples, -1), np.zeros(n_samples)
-        self._refresh_index()
-        if self._tree is None:
-            best = np.full(n_samples, np.inf)
-            k = np.zeros(n_samples, dtype=int)
-            start = 0
-        else:
-            best, k = self._tree.query(inputs, p=1)
-            k = np.asarray(k, dtype=int)
-            start = self._n_indexed
-        # Scan the unindexed prototypes in blocks to bound temporary memory.
+        if self._grid is not None and n_samples * self._n > _BATCH_SCAN:
+            found = [self._grid.nearest(self._w, e) for e in inputs]
+            k = np.array([f[0] for f in found], dtype=int)
+            best = np.array([f[1] for f in found], dtype=float)
+            return k, 1.0 - best / self.n_inputs
+        best = np.full(n_samples, np.inf)
+        k = np.zeros(n_samples, dtype=int)
+        # Scan in blocks of prototypes to bound temporary memory.
         block = max(1, 2 ** 22 // max(1, n_samples * self.n_inputs))
-        for lo in range(start, self._n, block):
+        for lo in range(0, self._n, block):
             hi = min(self._n, lo + block)
             d = np.abs(self._w[lo:hi][None, :, :] - inputs[:, None, :]).sum(axis=2)
             j = np.argmin(d, axis=1)
