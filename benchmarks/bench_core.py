@@ -18,7 +18,8 @@ Scale of the core: winner search, recruitment and DSM decision vs neurons per la
 Each size is measured beside a naive numpy full scan of the same prototypes
 (``argmin(|W - e|.sum(1))``), the baseline the issue names (~5.6 ms at 10^5).
 Prototypes are 4-dimensional, recruited along a random walk (as babbling does),
-and queries are postures near the walk.
+and queries are postures near the walk (0.01 off it per dimension), or far from
+it (0.2 off).
 """
 
 import time
@@ -77,11 +78,16 @@ def run(quick=False):
         del probe
         protos = saw.prototypes.copy()
         search = _time_per_call(saw.winner, queries)
+        # Inputs far from every prototype (0.2 off the walk per dimension): the slow case.
+        far = points[rng.integers(0, n, 200)] + rng.normal(0.0, 0.2, (200, 4))
+        search_far = _time_per_call(saw.winner, far)
         naive = _time_per_call(lambda e: int(np.argmin(np.abs(protos - e).sum(axis=1))),
                                queries[:20])
         rows += [
             {'benchmark': 'winner search', 'case': f'{n} neurons, 4-D', 'value': search * 1e3,
              'unit': 'ms', 'baseline': naive * 1e3, 'target': '<= 0.2 at 1e5'},
+            {'benchmark': 'winner search, input far from the walk', 'case': f'{n} neurons, 4-D',
+             'value': search_far * 1e3, 'unit': 'ms', 'baseline': naive * 1e3, 'target': None},
             {'benchmark': 'recruitment incl. regrids (amortised)',
              'case': f'{n} neurons', 'value': recruit_s * 1e6, 'unit': 'us/neuron',
              'baseline': None, 'target': 'O(1)'},

@@ -84,6 +84,8 @@ def build_model(neurons_per_layer=NEURONS_PER_LAYER, seed=0):
 
     The laws are the true Jacobian columns at the prototypes (normalised units per
     step), so the model reaches sensibly and its winner search is the real one.
+
+    :return: ``(model, walk)``, the walk's postures in rad.
     """
     arm = KatanaArm()
     config = KatanaExperimentConfig()
@@ -99,12 +101,12 @@ def build_model(neurons_per_layer=NEURONS_PER_LAYER, seed=0):
     for i in range(arm.n_joints):
         state[f'layer{i}/prototypes'] = arm.space.normalise_joints(walk)
         state[f'layer{i}/laws'] = jacobians[:, :, i] * arm.space.step / arm.space.sensor_scale
-    return DynamicSensoryMotor.from_state_dict(state)
+    return DynamicSensoryMotor.from_state_dict(state), walk
 
 
-def model_cycle_ms(model, count):
+def model_cycle_ms(model, postures):
     """
-    Time ``count`` reach cycles of the model in this process.
+    Time one reach cycle of the model at each posture, in this process.
 
     :return: ``(wall_ms, cpu_ms)``; CPU time (this thread's) tells the model's own cost
         from the time other processes took the core away.
@@ -112,8 +114,7 @@ def model_cycle_ms(model, count):
     core = ControllerCore(model)
     core.set_phase('reach')
     arm = KatanaArm()
-    rng = np.random.default_rng(1)
-    postures = arm.clamp(arm.mid_posture() + rng.uniform(-0.5, 0.5, (count + 20, 4)))
+    postures = np.concatenate([postures[:20], postures])
     wall, cpu = [], []
     for theta in postures:
         hand = arm.forward(theta)
@@ -339,11 +340,19 @@ def run(quick=False):
     with dds_config.loopback_environment(domain_id), \
             tempfile.TemporaryDirectory(prefix='bench_latency_') as tmp:
         started = time.perf_counter()
-        model = build_model()
+        model, walk = build_model()
         build_s = time.perf_counter() - started
         checkpoint = os.path.join(tmp, 'dsm.npz')
         save_checkpoint(checkpoint, model)
-        compute, compute_cpu = model_cycle_ms(model, 200 if quick else 1000)
+        count = 200 if quick else 1000
+        rng = np.random.default_rng(1)
+        arm = KatanaArm()
+        # Where the model has learned (the walk), and off it (0.5 rad about mid posture,
+        # mostly far from every prototype: the search's slow case).
+        on_walk = walk[rng.integers(0, len(walk), count)]
+        off_walk = arm.clamp(arm.mid_posture() + rng.uniform(-0.5, 0.5, (count, 4)))
+        compute, compute_cpu = model_cycle_ms(model, on_walk)
+        off, _ = model_cycle_ms(model, off_walk)
         with open(os.path.join(tmp, 'children.log'), 'wb') as log:
             raw, raw_lost = measure_raw(env, seconds, log)
             echo = NodeSpec('benchmarks.bench_latency', namespace=NAMESPACE)
@@ -362,8 +371,10 @@ def run(quick=False):
     rows += _stats('joint_states -> command, echo node on our DDS backend', node, node_lost,
                    raw)
     rows += _stats('raw DDS JointState round trip, 2 processes, 100 Hz', raw, raw_lost)
-    rows += _stats(f'model cycle in process (reach, {neurons})', compute, 0)
+    rows += _stats(f'model cycle in process (reach, {neurons}), postures on the walk',
+                   compute, 0)
     rows += _stats('the same, CPU time of the thread', compute_cpu, 0)
+    rows += _stats('model cycle in process, postures off the walk', off, 0)
     rows.append(_row('load average (1 min) at start, cores', f'{load:.2f} / {os.cpu_count()}',
                      unit=''))
     rows.append(_row(f'build {neurons} along a random walk', build_s, unit='s'))

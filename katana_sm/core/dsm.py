@@ -33,8 +33,8 @@ import dataclasses
 from katana_sm.core.config import check_choice, check_range
 from katana_sm.core.model import Model
 from katana_sm.core.saw import Rows, SAW
-from katana_sm.core.selection import (all_commands, choose_commands, limit_checker,
-                                      negative_distance)
+from katana_sm.core.selection import (all_commands, choose_commands, choose_one_jointwise,
+                                      limit_checker, negative_distance)
 import numpy as np
 
 
@@ -206,7 +206,11 @@ class DynamicSensoryMotor(Model):
         theta_n = self.space.normalise_joints(theta)
         laws, _ = self._winner_laws(theta_n)
         # eq. 21: the hand move each joint's command of +1 predicts here (world units)
-        moves = (laws * self.space.sensor_scale)[None]
+        moves = laws * self.space.sensor_scale
+        if (self.config.select == 'jointwise' and self.config.magnitude == 'fixed' and
+                not self.config.respect_limits and self.reward is negative_distance):
+            return np.array(choose_one_jointwise(moves.tolist(), x_hand, x_target))
+        moves = moves[None]
         allowed = None
         if self.config.respect_limits:
             allowed = limit_checker(theta_n[None], self.space.step_normalised,

@@ -42,6 +42,12 @@ _SCAN_LIMIT = 1024
 _GRID_DIMS = 4
 # Shells 0.._SHELLS of cells are visited by offset; beyond, the occupied cells are scanned.
 _SHELLS = 2
+# Each level of the pyramid above the cells groups this many per dimension.
+_FANOUT = 4
+# The pyramid grows levels until its top has at most this many cells.
+_TOP = 16
+# Cells evaluated at a time, nearest first, by the search for far inputs.
+_CHUNK = 16
 # Prototypes an occupied cell should hold on average.
 _OCCUPANCY = 3.0
 # A batch of inputs is scanned in full below this many (input, prototype) pairs.
@@ -132,6 +138,36 @@ class _Grid:
         self.cell_keys = list(cells)
         self.cell_q = Rows(self.g, capacity=max(64, 2 * len(cells)))
         self.cell_q.load(self._decode(np.array(self.cell_keys, dtype=np.int64)))
+        self._build_pyramid()
+
+    def _build_pyramid(self):
+        """
+        Group the cells into coarser and coarser cells, up to a top of a few.
+
+        Level ``l`` (``l >= 1``) maps the key of a cell ``_FANOUT**l`` cells wide to
+        the rows (at level ``l - 1``) of the cells inside it; ``level_keys[l]`` and
+        ``level_q[l]`` hold each row's key and coordinates. Level 0 is the cells.
+        """
+        self.levels = [self.cells]
+        self.level_keys = [self.cell_keys]
+        self.level_q = [self.cell_q]
+        q = self.cell_q.array
+        while len(self.level_keys[-1]) > _TOP and len(self.levels) < 12:
+            q = np.floor(q / _FANOUT)
+            keys = ((q.astype(np.int64) + self.offset) @ self.strides).tolist()
+            groups = {}
+            for row, key in enumerate(keys):
+                members = groups.get(key)
+                if members is None:
+                    groups[key] = [row]
+                else:
+                    members.append(row)
+            self.levels.append(groups)
+            self.level_keys.append(list(groups))
+            rows = Rows(self.g, capacity=max(64, 2 * len(groups)))
+            rows.load(self._decode(np.array(self.level_keys[-1], dtype=np.int64)))
+            self.level_q.append(rows)
+            q = rows.array
 
     def _keys(self, x):
         """Return the cell key of each row of ``x`` (``(n, g)``), -1 where it does not fit."""
@@ -160,10 +196,26 @@ class _Grid:
         members = self.cells.get(key)
         if members is None:
             self.cells[key] = [k]
-            self.cell_keys.append(key)
-            self.cell_q.append(q)
+            self._new_row(0, key, q)
         else:
             members.append(k)
+
+    def _new_row(self, level, key, q):
+        """Append a cell at ``level`` and file it in its parents, creating them as needed."""
+        row = len(self.level_keys[level])
+        self.level_keys[level].append(key)
+        self.level_q[level].append(q)
+        for up in range(level + 1, len(self.levels)):
+            q = [c // _FANOUT for c in q]
+            key = sum((c + self.offset) << s for c, s in zip(q, self.shifts))
+            members = self.levels[up].get(key)
+            if members is not None:
+                members.append(row)
+                return
+            self.levels[up][key] = [row]
+            row = len(self.level_keys[up])
+            self.level_keys[up].append(key)
+            self.level_q[up].append(q)
 
     def add(self, k, e):
         """File the new prototype ``k`` at ``e`` (a 1-D array): O(1)."""
@@ -191,15 +243,17 @@ class _Grid:
         z = [(x - o) / h for x, o in zip(e[:self.g].tolist(), self.origin_list)]
         q, base = self._cell(e[:self.g].tolist())
         if base < 0:
-            return self._scan_cells(w, e, np.array(z), best, k)
+            return self._descend(w, e, np.array(z), best, k)
         get = self.cells.get
         f = None
         for s, (key_off, lb_base, lb_slope) in enumerate(self.tables):
             if s * h > best:
                 return k, best
             if best == np.inf:
-                keys = [base + o for o in self.centre] if s == 0 else \
-                    (key_off + base).tolist()
+                if s:
+                    # Nothing in the surrounding cells: the pyramid is quicker from here.
+                    break
+                keys = [base + o for o in self.centre]
             else:
                 if f is None:
                     f = np.array(z) - q
@@ -210,34 +264,67 @@ class _Grid:
                 best, k = self._closest(w, e, cand, best, k)
         if (_SHELLS + 1) * h > best:
             return k, best
-        return self._scan_cells(w, e, np.array(z), best, k)
+        return self._descend(w, e, np.array(z), best, k)
 
     @staticmethod
     def _closest(w, e, cand, best, k):
         """Fold the candidates ``cand`` (indices) into ``(best, k)``, ties to the oldest."""
-        cand = np.array(cand)
+        # Sorted, argmin's first of equal distances is the oldest neuron.
+        cand.sort()
         d = np.abs(w[cand] - e).sum(axis=1)
-        j = int(np.argmin(d))
+        j = int(d.argmin())
         m = float(d[j])
         if m > best:
             return best, k
-        # argmin gives the first of equal distances, not the oldest neuron.
-        oldest = int(cand[d == m].min())
-        return m, oldest if m < best else min(k, oldest)
+        return m, cand[j] if m < best else min(k, cand[j])
 
-    def _scan_cells(self, w, e, z, best, k):
-        """Exact search over every occupied cell, for an input far from the grid's spread."""
-        if len(self.cell_q):
-            q = self.cell_q.array
-            lb = np.maximum(np.maximum(q - z, z - q - 1.0), 0.0).sum(axis=1) * self.h
-            keys = self.cell_keys
-            first = self.cells[keys[int(np.argmin(lb))]]
+    def _descend(self, w, e, z, best, k):
+        """
+        Search an input far from every prototype (none within the shells) exactly.
+
+        From the pyramid's top down, a level keeps the cells whose box may hold a
+        prototype nearer than the best found; a first greedy descent to the nearest
+        box at each level finds a prototype that sets that bound.
+        """
+        top = len(self.levels) - 1
+        rows = np.arange(len(self.level_keys[top]))
+        if best == np.inf:
+            row = int(rows[int(np.argmin(self._lower_bounds(top, rows, z)))])
+            for level in range(top, 0, -1):
+                children = np.array(self.levels[level][self.level_keys[level][row]])
+                lb = self._lower_bounds(level - 1, children, z)
+                row = int(children[int(np.argmin(lb))])
+            first = self.cells[self.cell_keys[row]]
             if first:
                 best, k = self._closest(w, e, first, best, k)
-            near = [keys[c] for c in np.flatnonzero(lb <= best).tolist()]
-            cand = list(itertools.chain.from_iterable(self.cells[c] for c in near))
+        for level in range(top, 0, -1):
+            rows = rows[self._lower_bounds(level, rows, z) <= best]
+            groups, keys = self.levels[level], self.level_keys[level]
+            rows = np.array(list(itertools.chain.from_iterable(
+                groups[keys[r]] for r in rows.tolist())), dtype=np.int64)
+        return self._best_first(w, e, z, rows, best, k)
+
+    def _lower_bounds(self, level, rows, z):
+        """L1 distance from ``z`` (in cell widths) to the boxes of ``rows`` at ``level``."""
+        scale = _FANOUT ** level
+        q = self.level_q[level].array[rows]
+        zl = z / scale
+        return np.maximum(np.maximum(q - zl, zl - q - 1.0), 0.0).sum(axis=1) * (self.h * scale)
+
+    def _best_first(self, w, e, z, rows, best, k):
+        """Evaluate the cells ``rows`` (of ``cell_q``) nearest first, while they may win."""
+        lb = self._lower_bounds(0, rows, z)
+        order = np.argsort(lb, kind='stable')
+        rows, lb = rows[order].tolist(), lb[order]
+        keys, cells = self.cell_keys, self.cells
+        start, chunk = 0, _CHUNK
+        while start < len(rows) and lb[start] <= best:
+            # The next cells in order, as many as may still win, in growing chunks.
+            end = min(int(np.searchsorted(lb, best, side='right')), start + chunk)
+            cand = list(itertools.chain.from_iterable(cells[keys[r]] for r in rows[start:end]))
             if cand:
                 best, k = self._closest(w, e, cand, best, k)
+            start, chunk = end, 4 * chunk
         return k, best
 
 

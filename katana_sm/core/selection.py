@@ -23,6 +23,7 @@ paper's) or all 3^n commands (``exhaustive``). Ties keep still.
 """
 
 import itertools
+import math
 
 import numpy as np
 
@@ -82,6 +83,42 @@ def limit_checker(theta_n, step_n, select):
     def allowed(candidates):
         return limit_mask(theta_n, candidates, step_n)
     return allowed
+
+
+def choose_one_jointwise(moves, x_hand, x_target):
+    """
+    Pick one arm's command, each joint alone, for the default reward and fixed steps.
+
+    The same choice as :func:`choose_commands` with ``select='jointwise'``, the
+    default reward and no limits, to the last bit (the same operations in the same
+    order), in plain Python: for a single arm this avoids some thirty numpy calls
+    per control cycle.
+
+    :param moves: predicted hand move for +1 on each joint, ``(n, m)`` sequence.
+    :param x_hand: hand position, ``(m,)``.
+    :param x_target: target position, ``(m,)``.
+    :return: the command as a list of -1.0, 0.0 or 1.0.
+    """
+    here = [float(v) for v in x_hand]
+    target = [float(v) for v in x_target]
+    now = _norm([a - b for a, b in zip(here, target)])
+    command = []
+    for move in moves:
+        best, choice = 0.0, 0.0  # keeping still gains exactly 0
+        for sign in (-1.0, 1.0):
+            gain = now - _norm([(a + sign * m) - b for a, m, b in zip(here, move, target)])
+            if gain > best:
+                best, choice = gain, sign
+        command.append(choice)
+    return command
+
+
+def _norm(v):
+    # As numpy's norm of a short vector: the squares summed left to right.
+    total = 0.0
+    for x in v:
+        total += x * x
+    return math.sqrt(total)
 
 
 def choose_commands(moves, x_hand, x_target, select='jointwise', reward=negative_distance,

@@ -15,8 +15,11 @@
 """sensor_msgs/msg: JointState, Image, CameraInfo and RegionOfInterest."""
 
 from cyclonedds.idl.types import array, float64, sequence, uint32, uint8
+from katana_sm.ros.msg import _fastcdr
 from katana_sm.ros.msg._base import bytes_fast_path, default, IdlStruct, message, seq, zeros
-from katana_sm.ros.msg.std_msgs import Header
+from katana_sm.ros.msg.builtin_interfaces import Time
+from katana_sm.ros.msg.std_msgs import (Float64MultiArray, Header, MultiArrayDimension,
+                                        MultiArrayLayout)
 
 
 @message('RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e')
@@ -26,6 +29,10 @@ class JointState(IdlStruct, typename='sensor_msgs::msg::dds_::JointState_'):
     position: sequence[float64] = seq()
     velocity: sequence[float64] = seq()
     effort: sequence[float64] = seq()
+
+
+_fastcdr.install(Float64MultiArray, JointState, Header, Time, MultiArrayLayout,
+                 MultiArrayDimension)
 
 
 @message('RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47')
