@@ -27,7 +27,9 @@ run and at the same 100 Hz:
   back (our types, QoS and loopback configuration), the baseline;
 - the same through an echo *node* on our DDS backend (``joint_states`` in, a
   Float64MultiArray on the command topic out), i.e. everything but the model;
-- the model's own cycle in this process (``ControllerCore.step`` in ``reach``).
+- the model's own cycle in this process (``ControllerCore.step`` in ``reach``);
+- the controller's and the raw round trips again with every core kept busy, under
+  normal scheduling and then under SCHED_FIFO (the controller's ``thread_priority``).
 
 All processes use a domain id private to this run and the loopback configuration.
 """
@@ -58,6 +60,7 @@ from katana_sm.ros.launcher import NodeSpec
 from katana_sm.ros.msg.geometry_msgs import PointStamped
 from katana_sm.ros.msg.sensor_msgs import JointState
 from katana_sm.ros.msg.std_msgs import Float64MultiArray, Header, String
+from katana_sm.ros.realtime import set_thread_priority
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -141,7 +144,7 @@ class EchoNode(Node):
         self.pub.publish(Float64MultiArray(data=list(msg.position)))
 
 
-def raw_echo_main():
+def raw_echo_main(priority=0):
     """Raw Cyclone DDS: every JointState on ``bench/ping`` goes back on ``bench/pong``."""
     domain_id = dds_config.domain_id()
     domain = Domain(domain_id, dds_config.config_xml())  # noqa: F841 (keeps it alive)
@@ -151,6 +154,8 @@ def raw_echo_main():
     writer = DataWriter(participant, Topic(participant, 'rt/bench/pong', JointState), qos=qos)
     waitset = WaitSet(participant)
     waitset.attach(ReadCondition(reader, SampleState.NotRead | ViewState.Any | InstanceState.Any))
+    if priority:
+        set_thread_priority(priority)
     while True:
         waitset.wait(duration(seconds=1))
         for sample in reader.take(N=10):
@@ -185,6 +190,13 @@ class Side:
                                      InstanceState.Any))
         self.entities += [reader, waitset]
         return reader, waitset
+
+    def set_priority(self, priority):
+        """Run this process (the arm's side) under SCHED_FIFO, as a ros2_control driver."""
+        if priority:
+            why_not = set_thread_priority(priority)
+            if why_not:
+                raise RuntimeError(why_not)
 
     def close(self):
         # Explicitly, so that a later Domain of the same id in this process can be made.
@@ -243,14 +255,16 @@ def _joint_state(names, positions):
     return msg
 
 
-def measure_raw(env, seconds, log):
-    echo = subprocess.Popen([sys.executable, '-m', 'benchmarks.bench_latency', '--raw-echo'],
+def measure_raw(env, seconds, log, priority=0):
+    echo = subprocess.Popen([sys.executable, '-m', 'benchmarks.bench_latency', '--raw-echo',
+                             str(priority)],
                             env=env, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
     side = Side()
     try:
         ping = side.writer('/bench/ping', JointState)
         reader, waitset = side.reader('/bench/pong', JointState)
         _wait_matched(ping, echo, reader)
+        side.set_priority(priority)
         theta = KatanaArm().mid_posture()
         result = paced_latencies_ms(lambda: ping.write(_joint_state(JOINT_NAMES, theta)),
                                     reader, waitset, seconds)
@@ -263,10 +277,15 @@ def measure_raw(env, seconds, log):
             echo.kill()
             echo.wait()
         side.close()
+        set_thread_priority(0)
 
 
-def measure_node(spec, env, seconds, log, reach=False):
-    """Time joint_states -> command through the node ``spec`` (a controller if ``reach``)."""
+def measure_node(spec, env, seconds, log, reach=False, priority=0):
+    """
+    Time joint_states -> command through the node ``spec`` (a controller if ``reach``).
+
+    :param priority: SCHED_FIFO priority of this process while it measures (0: none).
+    """
     node = subprocess.Popen(spec.command(), env=env, cwd=ROOT, stdout=log,
                             stderr=subprocess.STDOUT, process_group=0)
     side = Side()
@@ -278,6 +297,7 @@ def measure_node(spec, env, seconds, log, reach=False):
         reader, waitset = side.reader(NAMESPACE + '/forward_velocity_controller/commands',
                                       Float64MultiArray)
         _wait_matched(states, node, reader)
+        side.set_priority(priority)
         arm = KatanaArm()
         theta = arm.mid_posture()
         x_hand = arm.forward(theta)
@@ -310,6 +330,52 @@ def measure_node(spec, env, seconds, log, reach=False):
             node.kill()
             node.wait()
         side.close()
+        set_thread_priority(0)
+
+
+def _controller(checkpoint, priority=0):
+    return NodeSpec('katana_sm.nodes.dsm_controller', namespace=NAMESPACE,
+                    parameters=(('mode', 'realtime'), ('checkpoint', checkpoint),
+                                ('checkpoint_period_s', 1e5), ('thread_priority', priority)))
+
+
+def measure_loaded(checkpoint, env, seconds, log, priority=50):
+    """
+    Time the controller's and the raw round trips with every core kept busy.
+
+    ``2 * cores`` busy processes run meanwhile. Each round trip is measured under
+    normal scheduling, then with SCHED_FIFO ``priority`` at both ends (the
+    controller's ``thread_priority`` parameter; this process as a ros2_control
+    driver would run), if this machine allows it.
+    """
+    hogs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+            for _ in range(2 * (os.cpu_count() or 1))]
+    rows = []
+    try:
+        time.sleep(1.0)
+        load = f'{len(hogs)} busy processes'
+        raw, raw_lost = measure_raw(env, seconds, log)
+        ctrl, ctrl_lost = measure_node(_controller(checkpoint), env, seconds, log, reach=True)
+        rows += _stats(f'joint_states -> command, {load}', ctrl, ctrl_lost, raw,
+                       (None, '<= 5'))
+        rows += _stats(f'raw DDS JointState round trip, {load}', raw, raw_lost)
+        why_not = set_thread_priority(priority)
+        set_thread_priority(0)
+        if why_not:
+            rows.append(_row('SCHED_FIFO not measured', why_not, unit=''))
+            return rows
+        raw, raw_lost = measure_raw(env, seconds, log, priority)
+        ctrl, ctrl_lost = measure_node(_controller(checkpoint, priority), env, seconds, log,
+                                       reach=True, priority=priority)
+        rows += _stats(f'joint_states -> command, {load}, SCHED_FIFO {priority}', ctrl,
+                       ctrl_lost, raw, (None, '<= 5'))
+        rows += _stats(f'raw DDS JointState round trip, {load}, SCHED_FIFO {priority}', raw,
+                       raw_lost)
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+    return rows
 
 
 def _child_env(domain_id):
@@ -357,11 +423,9 @@ def run(quick=False):
             raw, raw_lost = measure_raw(env, seconds, log)
             echo = NodeSpec('benchmarks.bench_latency', namespace=NAMESPACE)
             node, node_lost = measure_node(echo, env, seconds, log)
-            controller = NodeSpec(
-                'katana_sm.nodes.dsm_controller', namespace=NAMESPACE,
-                parameters=(('mode', 'realtime'), ('checkpoint', checkpoint),
-                            ('checkpoint_period_s', 1e5)))
-            ctrl, ctrl_lost = measure_node(controller, env, seconds, log, reach=True)
+            ctrl, ctrl_lost = measure_node(_controller(checkpoint), env, seconds, log,
+                                           reach=True)
+            loaded = measure_loaded(checkpoint, env, seconds, log)
         if not len(ctrl):
             with open(os.path.join(tmp, 'children.log')) as stream:
                 raise RuntimeError('the controller never answered:\n' + stream.read())
@@ -375,6 +439,7 @@ def run(quick=False):
                    compute, 0)
     rows += _stats('the same, CPU time of the thread', compute_cpu, 0)
     rows += _stats('model cycle in process, postures off the walk', off, 0)
+    rows += loaded
     rows.append(_row('load average (1 min) at start, cores', f'{load:.2f} / {os.cpu_count()}',
                      unit=''))
     rows.append(_row(f'build {neurons} along a random walk', build_s, unit='s'))
@@ -388,6 +453,6 @@ def main(args=None):
 
 if __name__ == '__main__':
     if '--raw-echo' in sys.argv:
-        sys.exit(raw_echo_main())
+        sys.exit(raw_echo_main(int(sys.argv[sys.argv.index('--raw-echo') + 1])))
     for row in run(quick='--quick' in sys.argv):
         print(row)

@@ -51,6 +51,9 @@ def generate_launch_description():
                               default_value='/forward_position_controller/commands'),
         DeclareLaunchArgument('checkpoint', default_value='',
                               description='model checkpoint to start from and save to'),
+        DeclareLaunchArgument('thread_priority', default_value='0',
+                              description='SCHED_FIFO priority 1-99, as the controller '
+                                          "manager's (0: normal scheduling)"),
     ]
     controller = Node(
         package='katana_sm', executable=[model, '_controller'], namespace=model,
@@ -59,7 +62,8 @@ def generate_launch_description():
                      'controller.interface': LaunchConfiguration('interface'),
                      'controller.rate_hz': LaunchConfiguration('rate_hz'),
                      'controller.trajectory_horizon_s': 0.3,
-                     'checkpoint': LaunchConfiguration('checkpoint')}],
+                     'checkpoint': LaunchConfiguration('checkpoint'),
+                     'thread_priority': LaunchConfiguration('thread_priority')}],
         remappings=[
             ('joint_states', LaunchConfiguration('joint_states_topic')),
             ('joint_trajectory_controller/joint_trajectory',

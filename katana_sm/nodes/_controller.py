@@ -34,6 +34,10 @@ stream, so no law is learned across a gap in the inputs.
 
 The model's checkpoint (``checkpoint`` parameter) is loaded at start if the file
 exists, and saved every ``checkpoint_period_s`` and at shutdown, atomically.
+``thread_priority`` (1-99; 0, the default, leaves scheduling alone) runs the
+process under ``SCHED_FIFO``, as ros2_control's controller manager does, which
+keeps the latency's tail short on a loaded machine; without the privilege it
+warns and carries on.
 """
 
 import os
@@ -47,6 +51,7 @@ from katana_sm.experiments.katana import KatanaExperimentConfig
 from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_float_array,
                                    read_array, read_joint_positions, read_point, stamp_ns)
 from katana_sm.ros.interface import Node
+from katana_sm.ros.realtime import set_thread_priority
 import numpy as np
 
 #: Config group of each model in parameter names and its default (the harness's).
@@ -77,6 +82,7 @@ class ControllerNode(Node):
             'checkpoint': '',
             'checkpoint_period_s': 60.0,
             'metrics_period_s': 0.5,
+            'thread_priority': 0,
             'velocity_controller': 'forward_velocity_controller',
             'position_controller': 'forward_position_controller',
             'trajectory_controller': 'joint_trajectory_controller',
@@ -88,6 +94,7 @@ class ControllerNode(Node):
         check_range('stream_gap_s', p['stream_gap_s'], 0.0, 3600.0)
         check_range('checkpoint_period_s', p['checkpoint_period_s'], 0.0, 1e6, low_open=True)
         check_range('metrics_period_s', p['metrics_period_s'], 0.0, 3600.0, low_open=True)
+        check_range('thread_priority', p['thread_priority'], 0, 99)
         self.params = p
         self.lockstep = p['mode'] == 'lockstep'
         # Samples further apart than this do not make one stream: a law learned
@@ -140,6 +147,13 @@ class ControllerNode(Node):
         self.create_timer(p['metrics_period_s'], self.publish_metrics)
         if self.checkpoint:
             self.create_timer(p['checkpoint_period_s'], self.save)
+        if p['thread_priority']:
+            # Last, so that every thread the middleware has started gets it.
+            why_not = set_thread_priority(p['thread_priority'])
+            if why_not:
+                self.logger.warning(why_not)
+            else:
+                self.logger.info(f"SCHED_FIFO priority {p['thread_priority']}")
 
     # -- inputs ----------------------------------------------------------------------------
 
