@@ -159,7 +159,7 @@ class ControllerNode(Node):
 
     def _drop(self, what, err):
         self.logger.warning(f'dropped a malformed {what} message: {err}',
-                            throttle_duration_sec=2.0)
+                            throttle_duration_sec=2.0, throttle_key=what)
 
     def on_joint_states(self, msg):
         try:

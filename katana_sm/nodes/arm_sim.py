@@ -212,7 +212,8 @@ class ArmSim(Node):
         try:
             apply()
         except (BadMessage, CommandError) as err:
-            self.logger.warning(f'dropped a {what} command: {err}', throttle_duration_sec=2.0)
+            self.logger.warning(f'dropped a {what} command: {err}', throttle_duration_sec=2.0,
+                                throttle_key=what)
             return
         self._last_activity = self.now_s()
         if self.lockstep:

@@ -78,7 +78,7 @@ class Babbling(Node):
             theta = read_joint_positions(msg, JOINT_NAMES)
         except BadMessage as err:
             self.logger.warning(f'dropped malformed joint_states of {arm}: {err}',
-                                throttle_duration_sec=2.0)
+                                throttle_duration_sec=2.0, throttle_key=arm)
             return
         self._states[arm] = (theta, stamp_ns(msg.header))
         self.try_emit()

@@ -66,7 +66,7 @@ class MetricsRecorder(Node):
             self.feed.hand(arm, msg)
         except BadMessage as err:
             self.logger.warning(f'dropped malformed hand_position of {arm}: {err}',
-                                throttle_duration_sec=2.0)
+                                throttle_duration_sec=2.0, throttle_key=arm)
 
     def on_metrics(self, arm, msg):
         self.feed.metrics(arm, msg)

@@ -114,7 +114,7 @@ class ReachingTask(Node):
             read_joint_positions(msg, JOINT_NAMES)
         except BadMessage as err:
             self.logger.warning(f'dropped malformed joint_states of {arm}: {err}',
-                                throttle_duration_sec=2.0)
+                                throttle_duration_sec=2.0, throttle_key=arm)
             return
         self._stamps[arm] = max(self._stamps.get(arm, -1), stamp_ns(msg.header))
         self._advance()

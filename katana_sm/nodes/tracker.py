@@ -146,7 +146,8 @@ class Tracker(Node):
 
     def _drop(self, what, err):
         self.dropped += 1
-        self.logger.warning(f'dropped {what}: {err}', throttle_duration_sec=2.0)
+        self.logger.warning(f'dropped {what}: {err}', throttle_duration_sec=2.0,
+                            throttle_key=what)
 
     @staticmethod
     def _pixels(msg, allowed, what):

@@ -101,18 +101,20 @@ class Logger:
     A node's logger: ``debug``, ``info``, ``warning``, ``error``, ``fatal``.
 
     Each takes ``throttle_duration_sec`` (at most one message per call site per that
-    many seconds) and ``once`` (only the first time this call site is hit), and
-    returns whether the message was emitted.
+    many seconds) and ``once`` (only the first time this call site is hit), as rclpy's
+    do, and returns whether the message was emitted. ``throttle_key`` splits a call
+    site's throttle further (one per input a node drops messages of, so that a bad
+    stream does not silence the warnings about another).
     """
 
     def __init__(self, emit):
         self._emit = emit
         self._last = {}
 
-    def _log(self, level, text, throttle_duration_sec, once):
+    def _log(self, level, text, throttle_duration_sec, once, throttle_key):
         if throttle_duration_sec or once:
             caller = sys._getframe(2)
-            site = (caller.f_code.co_filename, caller.f_lineno)
+            site = (caller.f_code.co_filename, caller.f_lineno, throttle_key)
             now = time.monotonic()
             last = self._last.get(site)
             if last is not None and (once or now - last < throttle_duration_sec):
@@ -121,20 +123,20 @@ class Logger:
         self._emit(level, str(text))
         return True
 
-    def debug(self, text, throttle_duration_sec=None, once=False):
-        return self._log('debug', text, throttle_duration_sec, once)
+    def debug(self, text, throttle_duration_sec=None, once=False, throttle_key=None):
+        return self._log('debug', text, throttle_duration_sec, once, throttle_key)
 
-    def info(self, text, throttle_duration_sec=None, once=False):
-        return self._log('info', text, throttle_duration_sec, once)
+    def info(self, text, throttle_duration_sec=None, once=False, throttle_key=None):
+        return self._log('info', text, throttle_duration_sec, once, throttle_key)
 
-    def warning(self, text, throttle_duration_sec=None, once=False):
-        return self._log('warning', text, throttle_duration_sec, once)
+    def warning(self, text, throttle_duration_sec=None, once=False, throttle_key=None):
+        return self._log('warning', text, throttle_duration_sec, once, throttle_key)
 
-    def error(self, text, throttle_duration_sec=None, once=False):
-        return self._log('error', text, throttle_duration_sec, once)
+    def error(self, text, throttle_duration_sec=None, once=False, throttle_key=None):
+        return self._log('error', text, throttle_duration_sec, once, throttle_key)
 
-    def fatal(self, text, throttle_duration_sec=None, once=False):
-        return self._log('fatal', text, throttle_duration_sec, once)
+    def fatal(self, text, throttle_duration_sec=None, once=False, throttle_key=None):
+        return self._log('fatal', text, throttle_duration_sec, once, throttle_key)
 
 
 class Node:
