@@ -42,6 +42,7 @@ from katana_sm.ros import dds_config
 from katana_sm.ros.backend_dds import endpoint_qos
 from katana_sm.ros.msg.sensor_msgs import Image, JointState
 from katana_sm.ros.msg.std_msgs import Header
+from katana_sm.ros.realtime import set_thread_priority
 import numpy as np
 
 JOINTS = ['katana_motor1_pan_joint', 'katana_motor2_lift_joint', 'katana_motor3_lift_joint',
@@ -79,10 +80,16 @@ def _endpoints(topic_out, topic_in):
     return domain, participant, writer, reader, waitset
 
 
-def echo_main():
-    """Child process: send back every JointState from ``rt/bench/ping`` on ``rt/bench/pong``."""
+def echo_main(priority=0):
+    """
+    Child process: send back every JointState from ``rt/bench/ping`` on ``rt/bench/pong``.
+
+    :param priority: SCHED_FIFO priority of the process once its endpoints exist (0: none).
+    """
     entities = _endpoints('rt/bench/pong', 'rt/bench/ping')  # keep the participant alive
     _, _, writer, reader, waitset = entities
+    if priority:
+        set_thread_priority(priority)
     while True:
         waitset.wait(duration(seconds=1))
         for sample in reader.take(N=10):
@@ -166,6 +173,7 @@ def run(quick=False):
 
 if __name__ == '__main__':
     if '--echo' in sys.argv:
-        sys.exit(echo_main())
+        args = sys.argv[sys.argv.index('--echo') + 1:]
+        sys.exit(echo_main(int(args[0]) if args else 0))
     for row in run(quick='--quick' in sys.argv):
         print(row)

@@ -144,26 +144,6 @@ class EchoNode(Node):
         self.pub.publish(Float64MultiArray(data=list(msg.position)))
 
 
-def raw_echo_main(priority=0):
-    """Raw Cyclone DDS: every JointState on ``bench/ping`` goes back on ``bench/pong``."""
-    domain_id = dds_config.domain_id()
-    domain = Domain(domain_id, dds_config.config_xml())  # noqa: F841 (keeps it alive)
-    participant = DomainParticipant(domain_id)
-    qos = endpoint_qos(JointState, 10, True)
-    reader = DataReader(participant, Topic(participant, 'rt/bench/ping', JointState), qos=qos)
-    writer = DataWriter(participant, Topic(participant, 'rt/bench/pong', JointState), qos=qos)
-    waitset = WaitSet(participant)
-    waitset.attach(ReadCondition(reader, SampleState.NotRead | ViewState.Any | InstanceState.Any))
-    if priority:
-        set_thread_priority(priority)
-    while True:
-        waitset.wait(duration(seconds=1))
-        for sample in reader.take(N=10):
-            if sample.header.frame_id == 'stop':
-                return 0
-            writer.write(sample)
-
-
 # -- this process's side -------------------------------------------------------------
 
 
@@ -256,7 +236,8 @@ def _joint_state(names, positions):
 
 
 def measure_raw(env, seconds, log, priority=0):
-    echo = subprocess.Popen([sys.executable, '-m', 'benchmarks.bench_latency', '--raw-echo',
+    # The raw echo is bench_dds's (our types, QoS and loopback configuration).
+    echo = subprocess.Popen([sys.executable, '-m', 'benchmarks.bench_dds', '--echo',
                              str(priority)],
                             env=env, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
     side = Side()
@@ -452,7 +433,5 @@ def main(args=None):
 
 
 if __name__ == '__main__':
-    if '--raw-echo' in sys.argv:
-        sys.exit(raw_echo_main(int(sys.argv[sys.argv.index('--raw-echo') + 1])))
     for row in run(quick='--quick' in sys.argv):
         print(row)
