@@ -14,7 +14,7 @@
 
 """SAW categorisation: exact winners at every scale, activities, storage."""
 
-from katana_sm.core.saw import lms_step, Rows, SAW, wta
+from katana_sm.core.saw import lms_step, Rows, SAW, winners_at, wta
 import numpy as np
 import pytest
 
@@ -176,3 +176,32 @@ def test_rows_append_and_load():
 def test_saw_rejects_a_zero_dimension_input():
     with pytest.raises(ValueError, match='n_inputs'):
         SAW(0)
+
+
+def test_winners_of_several_layers_at_once_equal_each_layers_winner():
+    # Layers of every kind at once: empty, scanned, gridded (one with outliers far
+    # outside its grid), sharing postures or not, as the layers of a DSM.
+    rng = np.random.default_rng(11)
+    walk = _walk(rng, 5000, 4)
+    layers = [SAW(4) for _ in range(5)]
+    for p in walk:
+        layers[0].recruit(p)
+        if rng.random() < 0.5:
+            layers[1].recruit(p)
+    for p in walk[:300]:
+        layers[2].recruit(p)
+    for p in np.concatenate([rng.random((3000, 4)), rng.random((5, 4)) * 50.0]):
+        layers[3].recruit(p)
+    queries = np.concatenate([walk[rng.integers(0, 5000, 60)] + rng.normal(0, 0.01, (60, 4)),
+                              walk[rng.integers(0, 5000, 10)],
+                              rng.random((30, 4)) * 4.0 - 1.5, [[1e6, 0.0, 0.0, 0.0]]])
+    for q in queries:
+        together = winners_at(layers, q)
+        alone = [layer.winner(q) for layer in layers]
+        assert [k for k, _ in together] == [k for k, _ in alone]
+        assert [a for _, a in together] == pytest.approx([a for _, a in alone], abs=1e-12)
+        for layer, (k, _) in zip(layers, together):
+            if len(layer):
+                assert k == naive_winner(layer.prototypes, q)[0]
+            else:
+                assert k == -1

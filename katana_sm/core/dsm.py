@@ -32,7 +32,7 @@ import dataclasses
 
 from katana_sm.core.config import check_choice, check_range
 from katana_sm.core.model import Model
-from katana_sm.core.saw import Rows, SAW
+from katana_sm.core.saw import Rows, SAW, winners_at
 from katana_sm.core.selection import (all_commands, choose_commands, choose_one_jointwise,
                                       limit_checker, negative_distance)
 import numpy as np
@@ -121,8 +121,7 @@ class DynamicSensoryMotor(Model):
         """Return the winners' laws at ``theta_n`` (zeros for empty layers), ``(n, m)``."""
         out = np.zeros((self.space.n_joints, self.space.n_sensors))
         ks = np.full(self.space.n_joints, -1)
-        for i, layer in enumerate(self.layers):
-            k, _ = layer.winner(theta_n)
+        for i, (k, _) in enumerate(winners_at(self.layers, theta_n)):
             if k >= 0:
                 out[i] = self._laws[i].array[k]
                 ks[i] = k

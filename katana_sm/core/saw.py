@@ -100,8 +100,10 @@ class _Grid:
         self.limit = self.offset - _SHELLS - 2
         self.tables = [((o @ self.strides), base, slope)
                        for o, base, slope in _shell_tables(self.g)]
-        # The centre shell is visited whole: its keys' offsets as a plain list.
-        self.centre = self.tables[0][0].tolist()
+        # The cells around a cell (the centre shell but for the cell itself), as a list.
+        centre = self.tables[0][0]
+        self.centre_row = int(np.flatnonzero(centre == 0)[0])
+        self.ring = [int(o) for o in centre if o != 0]
         self.h = None
 
     def build(self, w, h_hint=None):
@@ -236,29 +238,59 @@ class _Grid:
 
     def nearest(self, w, e):
         """Return ``(k, distance)`` of the prototype of ``w`` nearest to ``e`` (L1)."""
+        start = self.start(e)
+        if start is None:
+            best, k = np.inf, -1
+            if self.far:
+                best, k = self._closest(w, e, list(self.far), best, k)
+            z = (e[:self.g] - self.origin) / self.h
+            return self._descend(w, e, z, best, k)
         best, k = np.inf, -1
-        if self.far:
-            best, k = self._closest(w, e, self.far, best, k)
-        h = self.h
-        z = [(x - o) / h for x, o in zip(e[:self.g].tolist(), self.origin_list)]
-        q, base = self._cell(e[:self.g].tolist())
+        if start[3]:
+            best, k = self._closest(w, e, start[3], best, k)
+        return self.finish(w, e, start, best, k)
+
+    def start(self, e):
+        """
+        Begin a search: the candidates of the input's own cell (and the far list).
+
+        :return: ``(z, q, base, candidates)``, or None for an input whose cell does not
+            fit in a key (to search with :meth:`nearest`).
+        """
+        x = e[:self.g].tolist()
+        q, base = self._cell(x)
         if base < 0:
-            return self._descend(w, e, np.array(z), best, k)
+            return None
+        h = self.h
+        z = [(v - o) / h for v, o in zip(x, self.origin_list)]
+        cand = self.cells.get(base, [])
+        return z, q, base, cand + self.far if self.far else list(cand)
+
+    def finish(self, w, e, start, best, k):
+        """End a search begun by :meth:`start`, ``(best, k)`` its own cell's result."""
+        z, q, base, _ = start
+        h = self.h
         get = self.cells.get
-        f = None
-        for s, (key_off, lb_base, lb_slope) in enumerate(self.tables):
+        if best == np.inf:
+            # An empty cell: all of its neighbours, then the pyramid if they are empty too.
+            keys = [base + o for o in self.ring]
+            cand = list(itertools.chain.from_iterable(filter(None, map(get, keys))))
+            if not cand:
+                return self._descend(w, e, np.array(z), best, k)
+            best, k = self._closest(w, e, cand, best, k)
+            first = 1
+        else:
+            first = 0
+        f = np.array(z) - q
+        for s in range(first, _SHELLS + 1):
             if s * h > best:
                 return k, best
-            if best == np.inf:
-                if s:
-                    # Nothing in the surrounding cells: the pyramid is quicker from here.
-                    break
-                keys = [base + o for o in self.centre]
-            else:
-                if f is None:
-                    f = np.array(z) - q
-                lb = (lb_base + lb_slope @ f) * h
-                keys = (key_off[lb <= best] + base).tolist()
+            key_off, lb_base, lb_slope = self.tables[s]
+            lb = (lb_base + lb_slope @ f) * h
+            near = lb <= best
+            if s == 0:
+                near[self.centre_row] = False  # the own cell, done
+            keys = (key_off[near] + base).tolist()
             cand = list(itertools.chain.from_iterable(filter(None, map(get, keys))))
             if cand:
                 best, k = self._closest(w, e, cand, best, k)
@@ -460,6 +492,50 @@ class SAW:
             best = np.where(better, dj, best)
             k = np.where(better, lo + j, k)
         return k, 1.0 - best / self.n_inputs
+
+
+def winners_at(layers, e):
+    """
+    Return the winner of each layer for one input, as ``[layer.winner(e) for layer in layers]``.
+
+    For layers large enough to have a grid, the centre shell's candidates of every
+    layer are scored in one numpy pass (the layers of a DSM all see the same input),
+    which is what a control cycle spends most of its winner search on.
+
+    :param layers: :class:`SAW` layers over the same input space.
+    :param e: input, shape ``(n_inputs,)``.
+    :return: list of ``(k, activity)``.
+    """
+    e = np.asarray(e, dtype=float).reshape(-1)
+    out = [None] * len(layers)
+    started = []
+    for i, layer in enumerate(layers):
+        start = None
+        if layer._grid is not None and len(layer):
+            start = layer._grid.start(e)
+        if start is None:
+            out[i] = layer.winner(e)
+        else:
+            started.append((i, start))
+    scored = [(i, start) for i, start in started if start[3]]
+    if scored:
+        for _, start in scored:
+            start[3].sort()  # argmin's first of equal distances is then the oldest
+        blocks = np.concatenate([layers[i]._w[start[3]] for i, start in scored])
+        d = np.abs(blocks - e).sum(axis=1)
+        lo = 0
+        results = {}
+        for i, start in scored:
+            hi = lo + len(start[3])
+            j = int(d[lo:hi].argmin())
+            results[i] = (float(d[lo + j]), start[3][j])
+            lo = hi
+    for i, start in started:
+        layer = layers[i]
+        best, k = results[i] if start[3] else (np.inf, -1)
+        k, best = layer._grid.finish(layer._w, e, start, best, k)
+        out[i] = (k, 1.0 - float(best) / layer.n_inputs)
+    return out
 
 
 def wta(activities):
