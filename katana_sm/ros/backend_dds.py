@@ -114,6 +114,20 @@ class Context:
         self._shutdown.set()
         self.guard.set(True)
 
+    def close(self):
+        """
+        Delete the DDS entities now rather than when the garbage collector gets to them.
+
+        A traceback that keeps them alive would otherwise keep the domain, and a new
+        context on the same domain id in this process would fail. Deleting twice is
+        harmless (cyclonedds forgets an entity once deleted).
+        """
+        for entity in [self.waitset, self.guard, *self.topics.values(), self.participant,
+                       self.domain]:
+            if entity is not None:
+                entity.__del__()
+        self.topics = {}
+
 
 class Publisher:
     """A DataWriter on ``rt/<topic>``; :meth:`publish` checks the message type."""
@@ -354,7 +368,8 @@ def try_shutdown():
     global _context
     if _context is None:
         return
-    _context.request_shutdown()
-    for node in list(_context.nodes):
+    context, _context = _context, None
+    context.request_shutdown()
+    for node in list(context.nodes):
         node.destroy()
-    _context = None
+    context.close()

@@ -28,7 +28,7 @@ import signal
 import subprocess
 import time
 
-from katana_sm.ros import backend_dds, dds_config, interface
+from katana_sm.ros import dds_config, interface
 from katana_sm.ros.launcher import NodeSpec
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -138,15 +138,9 @@ class Probe:
         self.received = {}
 
     def close(self):
-        context = backend_dds.context()
         self.node.destroy_node()
+        # It deletes the participant and domain now, so the next probe can make its own.
         interface.try_shutdown()
-        # try_shutdown leaves the participant and domain to the garbage collector; a
-        # failed test's traceback keeps them alive, and the next probe's Domain(id) then
-        # fails (DDS_RETCODE_PRECONDITION_NOT_MET). Delete them now (idempotent).
-        for entity in (context.waitset, context.guard, context.participant, context.domain):
-            if entity is not None:
-                entity.__del__()
 
     def message(self, type_name, **fields):
         return self.node.message_type(type_name)(**fields)
