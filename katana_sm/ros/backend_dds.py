@@ -39,6 +39,7 @@ from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 from katana_sm.ros import dds_config, msg, names, params
 from katana_sm.ros.msg.builtin_interfaces import Time
+from katana_sm.ros.msg.rmw_dds_common import Gid, NodeEntitiesInfo, ParticipantEntitiesInfo
 
 NAME = 'dds'
 #: The longest the executor sleeps in C before looking at signals again.
@@ -47,10 +48,21 @@ _LEVELS = {'debug': 10, 'info': 20, 'warn': 30, 'warning': 30, 'error': 40, 'fat
            'unset': 20}
 
 _context = None
+#: The DDS topic (no ``rt/`` prefix) on which ROS 2 participants describe their nodes.
+DISCOVERY_TOPIC = 'ros_discovery_info'
 
 
 class ExternalShutdownException(Exception):
     """The context was shut down while spinning (mirrors rclpy.executors')."""
+
+
+def discovery_qos():
+    """Return the QoS of ``ros_discovery_info`` (rmw_dds_common's: the last sample kept)."""
+    user_data = f'typehash={ParticipantEntitiesInfo.__ros_type_hash__};'.encode('ascii')
+    return Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
+               Policy.Durability.TransientLocal, Policy.History.KeepLast(1),
+               Policy.DataRepresentation(use_cdrv0_representation=True),
+               Policy.Userdata(user_data))
 
 
 def endpoint_qos(msg_class, depth, reliable):
@@ -93,6 +105,22 @@ class Context:
         self.nodes = []
         self.log_level = _LEVELS[self.ros_args.log_level or 'info']
         self._shutdown = threading.Event()
+        # What rmw_cyclonedds tells other participants of its nodes, so that
+        # `ros2 node list` on a ROS 2 machine sees ours too.
+        self._graph_writer = DataWriter(
+            self.participant, self.topic(DISCOVERY_TOPIC, ParticipantEntitiesInfo),
+            qos=discovery_qos())
+        self.gid = self.participant.guid.bytes
+
+    def publish_graph(self):
+        """Publish this participant's nodes and their readers and writers (their GIDs)."""
+        self._graph_writer.write(ParticipantEntitiesInfo(
+            gid=Gid(data=self.gid),
+            node_entities_info_seq=[NodeEntitiesInfo(
+                node_namespace=node.namespace, node_name=node.name,
+                reader_gid_seq=[Gid(data=sub.gid) for sub in node.subscriptions],
+                writer_gid_seq=[Gid(data=pub.gid) for pub in node.publishers])
+                for node in self.nodes]))
 
     def topic(self, dds_name, msg_class):
         """Return the DDS topic ``dds_name`` of ``msg_class``, creating it once."""
@@ -122,8 +150,8 @@ class Context:
         context on the same domain id in this process would fail. Deleting twice is
         harmless (cyclonedds forgets an entity once deleted).
         """
-        for entity in [self.waitset, self.guard, *self.topics.values(), self.participant,
-                       self.domain]:
+        for entity in [self.waitset, self.guard, self._graph_writer, *self.topics.values(),
+                       self.participant, self.domain]:
             if entity is not None:
                 entity.__del__()
         self.topics = {}
@@ -138,6 +166,7 @@ class Publisher:
         topic = context.topic(names.dds_topic_name(topic_name), msg_class)
         self._writer = DataWriter(context.participant, topic,
                                   qos=endpoint_qos(msg_class, depth, reliable))
+        self.gid = self._writer.guid.bytes
 
     def publish(self, message):
         if not isinstance(message, self.msg_class):
@@ -160,6 +189,7 @@ class Subscription:
         topic = context.topic(names.dds_topic_name(topic_name), msg_class)
         self._reader = DataReader(context.participant, topic,
                                   qos=endpoint_qos(msg_class, depth, reliable))
+        self.gid = self._reader.guid.bytes
         self._condition = ReadCondition(
             self._reader, SampleState.NotRead | ViewState.Any | InstanceState.Any)
         self._waitset = context.waitset
@@ -225,6 +255,7 @@ class NodeImpl:
         self.subscriptions = []
         self.timers = []
         context.nodes.append(self)
+        context.publish_graph()
 
     def resolve(self, topic):
         return names.resolve_topic_name(topic, self.namespace, self.name,
@@ -236,12 +267,14 @@ class NodeImpl:
     def create_publisher(self, msg_class, topic, depth, reliable):
         pub = Publisher(self.context, msg_class, self.resolve(topic), depth, reliable)
         self.publishers.append(pub)
+        self.context.publish_graph()
         return pub
 
     def create_subscription(self, msg_class, topic, callback, depth, reliable):
         sub = Subscription(self.context, msg_class, self.resolve(topic), callback, depth,
                            reliable)
         self.subscriptions.append(sub)
+        self.context.publish_graph()
         return sub
 
     def create_timer(self, period_s, callback):
@@ -275,6 +308,7 @@ class NodeImpl:
         self.subscriptions, self.publishers, self.timers = [], [], []
         if self in self.context.nodes:
             self.context.nodes.remove(self)
+            self.context.publish_graph()
 
 
 def message_type(name):

@@ -51,6 +51,10 @@ def samples(image_size=(480, 640)):
                 message='recruited', hardware_id='katana',
                 values=[_m('diagnostic_msgs/msg/KeyValue', key='n_neurons', value='1234'),
                         _m('diagnostic_msgs/msg/KeyValue', key='e', value='')])
+    gid = _m('rmw_dds_common/msg/Gid', data=bytes(range(1, 17)))
+    node_info = _m('rmw_dds_common/msg/NodeEntitiesInfo', node_namespace='/dsm',
+                   node_name='dsm_controller', reader_gid_seq=[gid, gid],
+                   writer_gid_seq=[_m('rmw_dds_common/msg/Gid', data=b'\xff' * 16)])
     return {
         'builtin_interfaces/msg/Time': [_time(0, 0), _time(-5, 1), _time(2**31 - 1, 999)],
         'builtin_interfaces/msg/Duration': [_m('builtin_interfaces/msg/Duration', sec=-1,
@@ -108,4 +112,12 @@ def samples(image_size=(480, 640)):
             _m('diagnostic_msgs/msg/DiagnosticArray'),
             _m('diagnostic_msgs/msg/DiagnosticArray', header=_header('m'),
                status=[status, _m('diagnostic_msgs/msg/DiagnosticStatus', name='x')])],
+        'rmw_dds_common/msg/Gid': [_m('rmw_dds_common/msg/Gid'), gid],
+        'rmw_dds_common/msg/NodeEntitiesInfo': [_m('rmw_dds_common/msg/NodeEntitiesInfo'),
+                                                node_info],
+        'rmw_dds_common/msg/ParticipantEntitiesInfo': [
+            _m('rmw_dds_common/msg/ParticipantEntitiesInfo'),
+            _m('rmw_dds_common/msg/ParticipantEntitiesInfo', gid=gid,
+               node_entities_info_seq=[node_info, _m('rmw_dds_common/msg/NodeEntitiesInfo',
+                                                     node_namespace='/', node_name='b')])],
     }

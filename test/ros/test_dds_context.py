@@ -32,3 +32,56 @@ def test_try_shutdown_releases_the_domain_for_a_new_context_in_this_process():
         interface.try_shutdown()  # twice is harmless
         assert not backend_dds.ok()
     assert all(context.topics == {} for context in kept)
+
+
+def _discovery_reader():
+    """A raw participant reading ``ros_discovery_info`` as rmw_cyclonedds does."""
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from katana_sm.ros import dds_config
+    from katana_sm.ros.msg.rmw_dds_common import ParticipantEntitiesInfo
+    participant = DomainParticipant(dds_config.domain_id())
+    topic = Topic(participant, backend_dds.DISCOVERY_TOPIC, ParticipantEntitiesInfo)
+    return participant, DataReader(participant, topic, qos=backend_dds.discovery_qos())
+
+
+def test_nodes_are_announced_on_ros_discovery_info_with_their_endpoints():
+    import time
+    interface.select_backend('dds')
+    interface.init(['announce'])
+    try:
+        node = interface.Node('announcer')
+        node.create_publisher('std_msgs/msg/String', 'chatter')
+        node.create_subscription('std_msgs/msg/String', 'other', lambda msg: None)
+        context = backend_dds.context()
+        (impl,) = context.nodes
+        # A late joiner still gets the last state (transient local, depth 1).
+        participant, reader = _discovery_reader()
+        ours, end = [], time.monotonic() + 10.0
+        while not ours and time.monotonic() < end:
+            ours = [s for s in reader.take(N=20) if bytes(s.gid.data) == context.gid]
+            time.sleep(0.05)
+        assert ours, 'no ParticipantEntitiesInfo from our participant'
+        (info,) = ours[-1].node_entities_info_seq
+        assert (info.node_namespace, info.node_name) == ('/', 'announcer')
+        # GIDs are the DDS GUIDs of the participant and of each endpoint.
+        assert context.gid == context.participant.guid.bytes and len(context.gid) == 16
+        writers = [p._writer.guid.bytes for p in impl.publishers]
+        readers = [s._reader.guid.bytes for s in impl.subscriptions]
+        assert len(writers) == 1 and len(readers) == 1 and writers != readers
+        assert [bytes(g.data) for g in info.writer_gid_seq] == writers
+        assert [bytes(g.data) for g in info.reader_gid_seq] == readers
+        # A node that goes away is withdrawn.
+        node.destroy_node()
+        end = time.monotonic() + 10.0
+        left = None
+        while left is None and time.monotonic() < end:
+            for sample in reader.take(N=20):
+                if bytes(sample.gid.data) == context.gid:
+                    left = sample
+            time.sleep(0.05)
+        assert left is not None and left.node_entities_info_seq == []
+        participant.__del__()
+    finally:
+        interface.try_shutdown()

@@ -43,7 +43,7 @@ def to_rosbags(message):
             inner = desc[1][0]
             if inner[0].name == 'NAME':
                 value = [to_rosbags(v) for v in value]
-            elif inner[1][0] == 'uint8':
+            elif inner[1][0] in ('uint8', 'char'):  # a ROS char is a uint8
                 value = np.frombuffer(bytes(value), dtype=np.uint8)
             elif inner[1][0] != 'string':
                 value = np.asarray(value, dtype=inner[1][0])
@@ -60,7 +60,9 @@ def test_every_required_type_has_samples():
                 'trajectory_msgs/msg/JointTrajectory', 'trajectory_msgs/msg/JointTrajectoryPoint',
                 'geometry_msgs/msg/Point', 'geometry_msgs/msg/PointStamped',
                 'diagnostic_msgs/msg/KeyValue', 'diagnostic_msgs/msg/DiagnosticStatus',
-                'diagnostic_msgs/msg/DiagnosticArray'}
+                'diagnostic_msgs/msg/DiagnosticArray', 'rmw_dds_common/msg/Gid',
+                'rmw_dds_common/msg/NodeEntitiesInfo',
+                'rmw_dds_common/msg/ParticipantEntitiesInfo'}
     assert set(all_types()) == required
     assert set(SAMPLES) == required
 

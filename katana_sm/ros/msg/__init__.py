@@ -20,7 +20,7 @@ or ``'sensor_msgs/JointState'``).
 """
 
 from katana_sm.ros.msg import builtin_interfaces, diagnostic_msgs, geometry_msgs  # noqa: F401
-from katana_sm.ros.msg import sensor_msgs, std_msgs, trajectory_msgs  # noqa: F401
+from katana_sm.ros.msg import rmw_dds_common, sensor_msgs, std_msgs, trajectory_msgs  # noqa: F401
 from katana_sm.ros.msg._base import REGISTRY
 from katana_sm.ros.names import normalize_type_name
 
