@@ -98,6 +98,15 @@ def echo_main(priority=0):
             writer.write(sample)
 
 
+def stop_echo(echo, timeout_s=5.0):
+    """Wait for the echo process, told to stop, to end; kill it if it does not."""
+    try:
+        echo.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        echo.kill()
+        echo.wait()
+
+
 def round_trip_us(count):
     """Return round-trip times (us) of ``count`` JointStates to an echo process and back."""
     env = dict(os.environ)
@@ -126,11 +135,7 @@ def round_trip_us(count):
         writer.write(JointState(header=Header(frame_id='stop')))
         return np.array(times[50:])
     finally:
-        try:
-            echo.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            echo.kill()
-            echo.wait()
+        stop_echo(echo)
 
 
 def _median_ms(function, repeat):

@@ -41,6 +41,7 @@ import sys
 import tempfile
 import time
 
+from benchmarks.bench_dds import stop_echo
 from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import Domain, DomainParticipant
 from cyclonedds.pub import DataWriter
@@ -252,11 +253,7 @@ def measure_raw(env, seconds, log, priority=0):
         ping.write(JointState(header=Header(frame_id='stop')))
         return result
     finally:
-        try:
-            echo.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            echo.kill()
-            echo.wait()
+        stop_echo(echo)
         side.close()
         set_thread_priority(0)
 

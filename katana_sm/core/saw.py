@@ -40,7 +40,7 @@ import numpy as np
 _SCAN_LIMIT = 1024
 # The grid covers at most this many input dimensions (cells to visit grow as 3^G).
 _GRID_DIMS = 4
-# Shells 0.._SHELLS of cells are visited by offset; beyond, the occupied cells are scanned.
+# Shells 0.._SHELLS of cells are visited by offset; beyond, the search descends a pyramid.
 _SHELLS = 2
 # Each level of the pyramid above the cells groups this many per dimension.
 _FANOUT = 4
@@ -52,6 +52,18 @@ _CHUNK = 16
 _OCCUPANCY = 3.0
 # A batch of inputs is scanned in full below this many (input, prototype) pairs.
 _BATCH_SCAN = 2_000_000
+
+
+def _group(keys):
+    """Return ``{key: [positions of key in keys]}``, keys in order of first appearance."""
+    groups = {}
+    for i, key in enumerate(keys):
+        members = groups.get(key)
+        if members is None:
+            groups[key] = [i]
+        else:
+            members.append(i)
+    return groups
 
 
 def _shell_tables(g):
@@ -128,18 +140,11 @@ class _Grid:
             if 0.67 < ratio < 1.5 or (ratio > 1.0 and h <= h_min):
                 break
             h = max(h * float(np.clip(ratio, 0.25, 4.0)) ** (1.0 / self.g), h_min)
-        cells = {}
-        for k, key in enumerate(keys.tolist()):
-            members = cells.get(key)
-            if members is None:
-                cells[key] = [k]
-            else:
-                members.append(k)
+        cells = _group(keys.tolist())
         self.far = cells.pop(-1, [])
         self.cells = cells
         self.cell_keys = list(cells)
-        self.cell_q = Rows(self.g, capacity=max(64, 2 * len(cells)))
-        self.cell_q.load(self._decode(np.array(self.cell_keys, dtype=np.int64)))
+        self.cell_q = self._coordinates(self.cell_keys)
         self._build_pyramid()
 
     def _build_pyramid(self):
@@ -155,33 +160,34 @@ class _Grid:
         self.level_q = [self.cell_q]
         q = self.cell_q.array
         while len(self.level_keys[-1]) > _TOP and len(self.levels) < 12:
-            q = np.floor(q / _FANOUT)
-            keys = ((q.astype(np.int64) + self.offset) @ self.strides).tolist()
-            groups = {}
-            for row, key in enumerate(keys):
-                members = groups.get(key)
-                if members is None:
-                    groups[key] = [row]
-                else:
-                    members.append(row)
+            groups = _group(self._pack(np.floor(q / _FANOUT)).tolist())
             self.levels.append(groups)
             self.level_keys.append(list(groups))
-            rows = Rows(self.g, capacity=max(64, 2 * len(groups)))
-            rows.load(self._decode(np.array(self.level_keys[-1], dtype=np.int64)))
-            self.level_q.append(rows)
-            q = rows.array
+            self.level_q.append(self._coordinates(self.level_keys[-1]))
+            q = self.level_q[-1].array
 
     def _keys(self, x):
         """Return the cell key of each row of ``x`` (``(n, g)``), -1 where it does not fit."""
         q = np.floor((x - self.origin) / self.h)
         fits = np.all(np.abs(q) <= self.limit, axis=1)
-        keys = (np.where(fits[:, None], q, 0).astype(np.int64) + self.offset) @ self.strides
-        return np.where(fits, keys, -1)
+        return np.where(fits, self._pack(np.where(fits[:, None], q, 0)), -1)
 
-    def _decode(self, keys):
+    def _pack(self, q):
+        """Return the keys of cells at integer coordinates ``q`` (``(n, g)``, floats)."""
+        return (q.astype(np.int64) + self.offset) @ self.strides
+
+    def _pack_one(self, q):
+        """Return the key of one cell at integer coordinates ``q`` (a list of ints)."""
+        return sum((c + self.offset) << s for c, s in zip(q, self.shifts))
+
+    def _coordinates(self, keys):
+        """Return the cells' integer coordinates (floats) from their keys, as :class:`Rows`."""
+        keys = np.array(keys, dtype=np.int64)
         mask = (1 << self.bits) - 1
-        return np.stack([((keys >> s) & mask) - self.offset for s in self.shifts],
-                        axis=-1).astype(float).reshape(-1, self.g)
+        rows = Rows(self.g, capacity=max(64, 2 * len(keys)))
+        rows.load(np.stack([((keys >> s) & mask) - self.offset for s in self.shifts],
+                           axis=-1).astype(float).reshape(-1, self.g))
+        return rows
 
     def _cell(self, e):
         """Return ``(q, key)`` of one input (a list of its first ``g`` coordinates)."""
@@ -189,7 +195,7 @@ class _Grid:
         q = [math.floor((x - o) / h) for x, o in zip(e, self.origin_list)]
         if max(q) > self.limit or min(q) < -self.limit:
             return q, -1
-        return q, sum((c + self.offset) << s for c, s in zip(q, self.shifts))
+        return q, self._pack_one(q)
 
     def _file(self, k, key, q):
         if key < 0:
@@ -209,7 +215,7 @@ class _Grid:
         self.level_q[level].append(q)
         for up in range(level + 1, len(self.levels)):
             q = [c // _FANOUT for c in q]
-            key = sum((c + self.offset) << s for c, s in zip(q, self.shifts))
+            key = self._pack_one(q)
             members = self.levels[up].get(key)
             if members is not None:
                 members.append(row)
@@ -239,13 +245,11 @@ class _Grid:
     def nearest(self, w, e):
         """Return ``(k, distance)`` of the prototype of ``w`` nearest to ``e`` (L1)."""
         start = self.start(e)
+        best, k = np.inf, -1
         if start is None:
-            best, k = np.inf, -1
             if self.far:
                 best, k = self._closest(w, e, list(self.far), best, k)
-            z = (e[:self.g] - self.origin) / self.h
-            return self._descend(w, e, z, best, k)
-        best, k = np.inf, -1
+            return self._descend(w, e, (e[:self.g] - self.origin) / self.h, best, k)
         if start[3]:
             best, k = self._closest(w, e, start[3], best, k)
         return self.finish(w, e, start, best, k)
@@ -498,9 +502,9 @@ def winners_at(layers, e):
     """
     Return the winner of each layer for one input, as ``[layer.winner(e) for layer in layers]``.
 
-    For layers large enough to have a grid, the centre shell's candidates of every
-    layer are scored in one numpy pass (the layers of a DSM all see the same input),
-    which is what a control cycle spends most of its winner search on.
+    For layers large enough to have a grid, the candidates in the input's own cell of
+    every layer are scored in one numpy pass (the layers of a DSM all see the same
+    input), then each layer finishes its search alone.
 
     :param layers: :class:`SAW` layers over the same input space.
     :param e: input, shape ``(n_inputs,)``.
@@ -510,9 +514,7 @@ def winners_at(layers, e):
     out = [None] * len(layers)
     started = []
     for i, layer in enumerate(layers):
-        start = None
-        if layer._grid is not None and len(layer):
-            start = layer._grid.start(e)
+        start = layer._grid.start(e) if layer._grid is not None else None
         if start is None:
             out[i] = layer.winner(e)
         else:

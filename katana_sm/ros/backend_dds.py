@@ -58,26 +58,26 @@ class ExternalShutdownException(Exception):
 
 def discovery_qos():
     """Return the QoS of ``ros_discovery_info`` (rmw_dds_common's: the last sample kept)."""
-    user_data = f'typehash={ParticipantEntitiesInfo.__ros_type_hash__};'.encode('ascii')
-    return Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
-               Policy.Durability.TransientLocal, Policy.History.KeepLast(1),
-               Policy.DataRepresentation(use_cdrv0_representation=True),
-               Policy.Userdata(user_data))
+    return endpoint_qos(ParticipantEntitiesInfo, 1, True, transient_local=True)
 
 
-def endpoint_qos(msg_class, depth, reliable):
+def endpoint_qos(msg_class, depth, reliable, transient_local=False):
     """
     Return the QoS of a writer or reader, as rmw_cyclonedds makes it on Jazzy.
 
     :param depth: keep-last history depth.
     :param reliable: reliable (rclpy's default) or best effort (sensor data).
+    :param transient_local: keep the last ``depth`` samples for late joiners (rclpy's
+        default is volatile).
     """
     if int(depth) < 1:
         raise ValueError(f'depth must be >= 1, got {depth!r}')
     reliability = (Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100))
                    if reliable else Policy.Reliability.BestEffort)
+    durability = Policy.Durability.TransientLocal if transient_local else \
+        Policy.Durability.Volatile
     user_data = f'typehash={msg_class.__ros_type_hash__};'.encode('ascii')
-    return Qos(reliability, Policy.Durability.Volatile, Policy.History.KeepLast(int(depth)),
+    return Qos(reliability, durability, Policy.History.KeepLast(int(depth)),
                Policy.DataRepresentation(use_cdrv0_representation=True),
                Policy.Userdata(user_data))
 

@@ -57,8 +57,7 @@ class _Writer:
     def string(self, text):
         data = text.encode('utf-8') + b'\x00'
         self.u32(len(data))
-        self.parts.append(data)
-        self.size += len(data)
+        self.raw(data, 1)
 
     def doubles(self, values):
         self.u32(len(values))
