@@ -295,7 +295,8 @@ def write_csv(rows, path):
 
 def write_figures(rows, out_dir, tool_step):
     """Write figures 7a, 7b, 8a and 8b of the run; return their paths."""
-    from katana_sm.experiments.plotting import COLOURS, figure, save
+    from katana_sm.experiments.plotting import (COLOURS, ERROR_LABEL, figure, finish,
+                                                NEURONS_LABEL)
 
     models = list(dict.fromkeys(r['model'] for r in rows))
 
@@ -312,12 +313,9 @@ def write_figures(rows, out_dir, tool_step):
         steps, errors, _ = series(name, False, 'mean_m')
         ax.plot(steps, 1000 * errors, '-o', markersize=3, color=COLOURS.get(name), label=name)
     ax.set_yscale('log')
-    ax.set_xlabel('babbling step')
-    ax.set_ylabel('mean reaching error (mm)')
-    ax.set_title('7a) reaching error during development (from a bag)', fontsize=9)
-    ax.legend()
-    paths.append(os.path.join(out_dir, 'fig7a.png'))
-    save(fig, paths[-1])
+    paths.append(finish(fig, ax, os.path.join(out_dir, 'fig7a.png'),
+                        '7a) reaching error during development (from a bag)', 'babbling step',
+                        ERROR_LABEL))
 
     fig, ax = figure(figsize=(7, 4))
     if tool_step is not None:
@@ -328,14 +326,13 @@ def write_figures(rows, out_dir, tool_step):
                     '-o', markersize=3, color=COLOURS.get(name), label=name)
         ax.axvline(0, color='gray', linewidth=0.8)
         ax.set_yscale('log')
-        ax.set_xlabel(f'babbling steps after the tool (added at step {tool_step})')
-        ax.set_ylabel('mean reaching error (mm)')
-        ax.legend()
+        labels = {'xlabel': f'babbling steps after the tool (added at step {tool_step})',
+                  'ylabel': ERROR_LABEL}
     else:
         ax.text(0.5, 0.5, 'no tool in this run', ha='center', transform=ax.transAxes)
-    ax.set_title('7b) reaching error when the tool is added (from a bag)', fontsize=9)
-    paths.append(os.path.join(out_dir, 'fig7b.png'))
-    save(fig, paths[-1])
+        labels = {'legend': False}
+    paths.append(finish(fig, ax, os.path.join(out_dir, 'fig7b.png'),
+                        '7b) reaching error when the tool is added (from a bag)', **labels))
 
     fig, ax = figure(figsize=(7, 4))
     for name in models:
@@ -346,12 +343,8 @@ def write_figures(rows, out_dir, tool_step):
                         label=None if tool else name)
     if tool_step is not None:
         ax.axvline(tool_step, color='gray', linewidth=0.8)
-    ax.set_xlabel('babbling step')
-    ax.set_ylabel('recruited neurons')
-    ax.set_title('8a) recruited neurons (from a bag)', fontsize=9)
-    ax.legend()
-    paths.append(os.path.join(out_dir, 'fig8a.png'))
-    save(fig, paths[-1])
+    paths.append(finish(fig, ax, os.path.join(out_dir, 'fig8a.png'),
+                        '8a) recruited neurons (from a bag)', 'babbling step', NEURONS_LABEL))
 
     fig, ax = figure(figsize=(7, 4))
     for name in models:
@@ -363,12 +356,9 @@ def write_figures(rows, out_dir, tool_step):
                         label=f'{name}, with the tool' if tool else name)
     ax.set_xscale('symlog', linthresh=10)
     ax.set_yscale('log')
-    ax.set_xlabel('recruited neurons')
-    ax.set_ylabel('mean reaching error (mm)')
-    ax.set_title('8b) reaching error against recruited neurons (from a bag)', fontsize=9)
-    ax.legend()
-    paths.append(os.path.join(out_dir, 'fig8b.png'))
-    save(fig, paths[-1])
+    paths.append(finish(fig, ax, os.path.join(out_dir, 'fig8b.png'),
+                        '8b) reaching error against recruited neurons (from a bag)',
+                        NEURONS_LABEL, ERROR_LABEL))
     return paths
 
 

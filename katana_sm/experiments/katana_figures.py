@@ -21,7 +21,7 @@ import os
 from katana_sm.core.config import as_dict
 from katana_sm.core.metrics import mean_spread
 from katana_sm.experiments.katana import curves, MODELS, seed_summary
-from katana_sm.experiments.plotting import COLOURS, figure, save
+from katana_sm.experiments.plotting import COLOURS, ERROR_LABEL, figure, finish, NEURONS_LABEL
 import numpy as np
 
 #: Keys of each model's summary, in table order.
@@ -100,14 +100,12 @@ def write_figures(results, config, out_dir):
         steps, values, _ = data[(name, False)]
         _band(ax, steps, 1000 * values, COLOURS[name], name, '--' if name == 'oracle' else '-')
     ax.set_yscale('log')
-    ax.set_xlabel('babbling step')
-    ax.set_ylabel('mean reaching error (mm)')
-    ax.set_title('7a) reaching error during development\n' + note, fontsize=9)
-    ax.legend()
-    paths.append(os.path.join(out_dir, 'fig7a.png'))
-    save(fig, paths[-1])
+    paths.append(finish(fig, ax, os.path.join(out_dir, 'fig7a.png'),
+                        '7a) reaching error during development\n' + note,
+                        'babbling step', ERROR_LABEL))
 
     fig, ax = figure(figsize=(7, 4))
+    labels = {'legend': False}
     if (MODELS[0], True) in data:
         window = 5 * config.eval.every
         for name in MODELS:
@@ -122,15 +120,14 @@ def write_figures(results, config, out_dir):
                        color=COLOURS[name], linestyle=':', linewidth=0.8)
         ax.axvline(0, color='gray', linewidth=0.8)
         ax.set_yscale('log')
-        ax.set_xlabel(f'babbling steps after the tool (+{config.tool.length} m at step {at})')
-        ax.set_ylabel('mean reaching error (mm)')
-        ax.set_title('7b) reaching error when the tool is added (dotted: '
-                     f'{config.eval.recovery_factor}x the error before)\n' + note, fontsize=9)
-        ax.legend()
+        labels = {'title': '7b) reaching error when the tool is added (dotted: '
+                           f'{config.eval.recovery_factor}x the error before)\n' + note,
+                  'xlabel': f'babbling steps after the tool (+{config.tool.length} m at '
+                            f'step {at})',
+                  'ylabel': ERROR_LABEL}
     else:
         ax.text(0.5, 0.5, 'no tool in this run', ha='center', transform=ax.transAxes)
-    paths.append(os.path.join(out_dir, 'fig7b.png'))
-    save(fig, paths[-1])
+    paths.append(finish(fig, ax, os.path.join(out_dir, 'fig7b.png'), **labels))
 
     fig, ax = figure(figsize=(7, 4))
     for name in ('AS', 'DSM'):
@@ -141,12 +138,9 @@ def write_figures(results, config, out_dir):
             _band(ax, steps, neurons, COLOURS[name], None if tool else name)
     if config.has_tool:
         ax.axvline(at, color='gray', linewidth=0.8)
-    ax.set_xlabel('babbling step')
-    ax.set_ylabel('recruited neurons')
-    ax.set_title('8a) recruited neurons (vertical line: tool)', fontsize=9)
-    ax.legend()
-    paths.append(os.path.join(out_dir, 'fig8a.png'))
-    save(fig, paths[-1])
+    paths.append(finish(fig, ax, os.path.join(out_dir, 'fig8a.png'),
+                        '8a) recruited neurons (vertical line: tool)', 'babbling step',
+                        NEURONS_LABEL))
 
     fig, ax = figure(figsize=(7, 4))
     for name in ('AS', 'DSM'):
@@ -159,12 +153,9 @@ def write_figures(results, config, out_dir):
                     label=f'{name}, with the tool' if tool else name)
     ax.set_xscale('symlog', linthresh=10)
     ax.set_yscale('log')
-    ax.set_xlabel('recruited neurons')
-    ax.set_ylabel('mean reaching error (mm)')
-    ax.set_title('8b) reaching error against recruited neurons\n' + note, fontsize=9)
-    ax.legend()
-    paths.append(os.path.join(out_dir, 'fig8b.png'))
-    save(fig, paths[-1])
+    paths.append(finish(fig, ax, os.path.join(out_dir, 'fig8b.png'),
+                        '8b) reaching error against recruited neurons\n' + note,
+                        NEURONS_LABEL, ERROR_LABEL))
     return paths
 
 

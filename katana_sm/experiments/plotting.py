@@ -23,6 +23,9 @@ import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first
 #: The paper's colours: red for RL, blue for AS, green for DSM.
 COLOURS = {'AS': 'tab:blue', 'DSM': 'tab:green', 'RL': 'tab:red', 'oracle': 'black',
            'random walk': 'tab:gray'}
+#: Axis labels of the development figures (7 and 8), shared by the harness and the bags.
+ERROR_LABEL = 'mean reaching error (mm)'
+NEURONS_LABEL = 'recruited neurons'
 
 
 def figure(*args, **kwargs):
@@ -35,3 +38,17 @@ def save(fig, path):
     """Write ``fig`` to ``path`` (PNG, 120 dpi) and close it."""
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def finish(fig, ax, path, title=None, xlabel=None, ylabel=None, legend=True):
+    """Label ``ax`` (a small title), add its legend, write ``fig`` to ``path``; return it."""
+    if xlabel is not None:
+        ax.set_xlabel(xlabel)
+    if ylabel is not None:
+        ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title, fontsize=9)
+    if legend:
+        ax.legend()
+    save(fig, path)
+    return path
