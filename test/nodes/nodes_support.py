@@ -15,24 +15,18 @@
 """
 What the node tests share: node processes on a private domain, and an in-process probe.
 
-Every process started here gets ``KATANA_SM_BACKEND=dds``, the loopback Cyclone
-configuration in ``CYCLONEDDS_URI`` and this run's own ``ROS_DOMAIN_ID``, which is
-offset from ``test/ros``'s so both directories can run in one pytest session.
+The processes and the probe are :mod:`node_harness`'s, on this run's own
+``ROS_DOMAIN_ID``, which is offset from ``test/ros``'s so both directories can run
+in one pytest session.
 """
 
-import ctypes
 import math
-import os
-import re
-import signal
-import subprocess
 import time
 
-from katana_sm.ros import dds_config, interface
+from katana_sm.ros import dds_config
 from katana_sm.ros.launcher import NodeSpec
+import node_harness
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(HERE))
 #: test/ros uses ``100 + pid % 133``; this offset keeps the two apart in one session.
 DOMAIN_OFFSET = 67
 TEST_DOMAIN_ID = dds_config.private_domain_id(DOMAIN_OFFSET)
@@ -42,21 +36,8 @@ JOINTS = ('katana_motor1_pan_joint', 'katana_motor2_lift_joint',
 
 
 def node_env(**extra):
-    """Return the environment of a node process: DDS backend, loopback, this domain."""
-    env = dict(os.environ)
-    env.pop(dds_config.RANGE_ENV, None)
-    env.update(PYTHONPATH=ROOT, KATANA_SM_BACKEND='dds', ROS_DOMAIN_ID=str(TEST_DOMAIN_ID),
-               CYCLONEDDS_URI=dds_config.LOCALHOST_XML, PYTHONUNBUFFERED='1')
-    env.update({k: str(v) for k, v in extra.items()})
-    return env
-
-
-def _die_with_parent():
-    # In the child: SIGKILL when the test process dies, so no node outlives a crash.
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
-    except (OSError, AttributeError):
-        pass
+    """Return the environment of a node process of these tests."""
+    return node_harness.node_env(TEST_DOMAIN_ID, **extra)
 
 
 def node_spec(module, namespace=None, params_files=(), parameters=None, remaps=()):
@@ -65,125 +46,16 @@ def node_spec(module, namespace=None, params_files=(), parameters=None, remaps=(
                     parameters=tuple((parameters or {}).items()), remaps=tuple(remaps))
 
 
-class NodeProcess:
-    """
-    One node as a child process, its stdout and stderr in a log file.
-
-    :param spec: a :class:`NodeSpec` (see :func:`node_spec`).
-    :param log_path: where its output goes.
-    """
+class NodeProcess(node_harness.NodeProcess):
+    """One node as a child process on these tests' domain (see :mod:`node_harness`)."""
 
     def __init__(self, spec, log_path):
-        self.spec = spec
-        self.log_path = str(log_path)
-        self._log = open(self.log_path, 'wb')
-        # In the log's directory: a node that writes a relative path writes it there.
-        self.process = subprocess.Popen(spec.command(), env=node_env(),
-                                        cwd=os.path.dirname(os.path.abspath(self.log_path)),
-                                        stdout=self._log, stderr=subprocess.STDOUT,
-                                        process_group=0, preexec_fn=_die_with_parent)
-
-    @property
-    def pid(self):
-        return self.process.pid
-
-    def alive(self):
-        return self.process.poll() is None
-
-    def log(self):
-        """Return everything the node has written so far."""
-        with open(self.log_path, encoding='utf-8', errors='replace') as stream:
-            return stream.read()
-
-    def wait_log(self, pattern, timeout_s=30.0, start=0):
-        """Wait until the log (from offset ``start``) matches ``pattern``; return the match."""
-        end = time.monotonic() + timeout_s
-        while True:
-            found = re.search(pattern, self.log()[start:])
-            if found or time.monotonic() > end or not self.alive():
-                return found or re.search(pattern, self.log()[start:])
-            time.sleep(0.05)
-
-    def signal(self, signum):
-        if self.alive():
-            os.killpg(self.process.pid, signum)
-
-    def wait(self, timeout_s=30.0):
-        """Wait for the process to end; return its exit code."""
-        return self.process.wait(timeout=timeout_s)
-
-    def stop(self, grace_s=10.0):
-        """SIGINT, then SIGKILL after ``grace_s``; return the exit code."""
-        self.signal(signal.SIGINT)
-        try:
-            self.process.wait(timeout=grace_s)
-        except subprocess.TimeoutExpired:
-            self.signal(signal.SIGKILL)
-            self.process.wait(timeout=grace_s)
-        self._log.close()
-        return self.process.returncode
+        super().__init__(spec, log_path, TEST_DOMAIN_ID)
 
 
-class Probe:
-    """
-    The test's own DDS node: publish to and listen to the nodes under test.
-
-    :param name: the probe's node name.
-    """
-
-    def __init__(self, name='test_probe'):
-        interface.select_backend('dds')
-        interface.init([name])
-        self.node = interface.Node(name)
-        self.received = {}
-
-    def close(self):
-        self.node.destroy_node()
-        # It deletes the participant and domain now, so the next probe can make its own.
-        interface.try_shutdown()
-
-    def message(self, type_name, **fields):
-        return self.node.message_type(type_name)(**fields)
-
-    def publisher(self, type_name, topic):
-        return self.node.create_publisher(type_name, topic)
-
-    def listen(self, type_name, topic, depth=100):
-        """Subscribe to ``topic``; return the list that receives ``(time_s, message)``."""
-        messages = self.received.setdefault(topic, [])
-        self.node.create_subscription(
-            type_name, topic, lambda msg: messages.append((time.time(), msg)), depth=depth)
-        return messages
-
-    def spin_until(self, predicate, timeout_s):
-        """Spin until ``predicate()`` holds or ``timeout_s`` passed; return ``predicate()``."""
-        return interface.spin_until(self.node, predicate, timeout_s)
-
-    def spin_for(self, seconds, every_s=None, action=None):
-        """Spin for ``seconds``, calling ``action()`` every ``every_s`` seconds if given."""
-        end = time.monotonic() + seconds
-        next_action = time.monotonic()
-        while time.monotonic() < end:
-            if action is not None and time.monotonic() >= next_action:
-                action()
-                next_action += every_s
-            interface.spin_once(self.node, min(0.01, max(0.0, end - time.monotonic())))
-
-    def wait_matched(self, publisher, count=1, timeout_s=30.0):
-        """
-        Wait until ``publisher`` has ``count`` matched readers; return whether it has.
-
-        Topics are volatile: what is sent before discovery matched is lost.
-        """
-        writer = publisher._writer
-        return self.spin_until(lambda: len(writer.get_matched_subscriptions()) >= count,
-                               timeout_s)
-
-    def publish_matched(self, publisher, message, count=1, timeout_s=30.0):
-        """Publish ``message`` once ``publisher`` has ``count`` matched readers."""
-        assert self.wait_matched(publisher, count, timeout_s), \
-            f'no reader of {publisher.topic_name} appeared within {timeout_s} s'
-        publisher.publish(message)
+Probe = node_harness.Probe
+float_array = node_harness.float_array
+diagnostics = node_harness.diagnostics
 
 
 # -- messages ----------------------------------------------------------------------------
@@ -196,10 +68,6 @@ def set_stamp(header, seconds):
 
 def stamp_s(header):
     return header.stamp.sec + header.stamp.nanosec * 1e-9
-
-
-def float_array(probe, values):
-    return probe.message('std_msgs/msg/Float64MultiArray', data=[float(v) for v in values])
 
 
 def joint_state(probe, positions, names=JOINTS, stamp=None):
@@ -215,11 +83,6 @@ def point(probe, xyz, stamp=None):
     msg.header.frame_id = 'base_link'
     msg.point.x, msg.point.y, msg.point.z = (float(v) for v in xyz)
     return msg
-
-
-def diagnostics(message):
-    """Return ``{status name: {key: value}}`` of a DiagnosticArray."""
-    return {s.name: {kv.key: kv.value for kv in s.values} for s in message.status}
 
 
 def finite(values):
