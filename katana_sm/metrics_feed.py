@@ -25,6 +25,10 @@ from katana_sm.core.recorder import StopRecorder
 from katana_sm.nodes._edge import BadMessage, read_diagnostics, read_point, stamp_ns
 import numpy as np
 
+#: The recorder's row, in the column order of its CSV (the live one and the bag's).
+CSV_FIELDS = ('step', 'tool', 'model', 'stops', 'missing', 'neurons', 'mean_m', 'median_m',
+              'p90_m')
+
 
 class MetricsFeed:
     """

@@ -39,9 +39,8 @@ import sys
 import time
 
 from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
-from katana_sm.metrics_feed import MetricsFeed
+from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
 from katana_sm.nodes._edge import BadMessage
-from katana_sm.nodes.metrics_recorder import CSV_FIELDS
 from katana_sm.ros.bag_read import BagError, open_bag
 import numpy as np
 
@@ -378,7 +377,7 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
     :raises AnalysisError: for a missing topic, a foreign type or no evaluation.
     :raises BagError: for a bag that cannot be read at all.
     """
-    from katana_sm.experiments.katana import EvalConfig
+    from katana_sm.core.protocol import EvalConfig
 
     started = time.perf_counter()
     defaults = EvalConfig()

@@ -38,112 +38,23 @@ import multiprocessing
 import os
 import queue as queue_module
 import time
-import typing
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
 from katana_sm.core.babbling import BabblingConfig, GoalBabbling, RandomBabbling
 from katana_sm.core.config import as_dict, check, check_choice, check_range, override
+from katana_sm.core.defaults import ArmConfig, default_as_config, default_dsm_config, SEED, STEPS
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
-from katana_sm.core.katana import (DEFAULT_STEP_RAD, DEFAULT_TOOL_LENGTH_M, KatanaArm,
-                                   SHOULDER_M, workspace_box)
+from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, KatanaArm, workspace_box
 from katana_sm.core.metrics import error_stats
 from katana_sm.core.oracle import Oracle, OracleConfig
-from katana_sm.core.reaching import (ASBatch, DSMBatch, make_continuous_task, make_static_task,
-                                     MEASURES, OracleBatch, RLBatch, run_continuous_batch,
-                                     run_static_batch, scale_points, StaticTask)
+from katana_sm.core.protocol import build_tasks, EvalConfig, ToolConfig
+from katana_sm.core.reaching import (ASBatch, DSMBatch, OracleBatch, RLBatch,
+                                     run_continuous_batch, run_static_batch, StaticTask)
 from katana_sm.core.reinforcement import RLConfig
 import numpy as np
 
 #: The models, in report order.
 MODELS = ('AS', 'DSM', 'RL', 'oracle')
-
-
-@dataclasses.dataclass(frozen=True)
-class ArmConfig:
-    """
-    The simulated arm.
-
-    :param step: joint displacement per command step (rad).
-    """
-
-    step: float = DEFAULT_STEP_RAD
-
-    def __post_init__(self):
-        check_range('step', self.step, 0.0, 0.5, low_open=True)
-
-
-@dataclasses.dataclass(frozen=True)
-class ToolConfig:
-    """
-    The tool added during the run.
-
-    :param length: length the tool adds to the last segment (m).
-    :param at_step: babbling step at which it is added (>= the run's steps: never).
-    :param target_scale: factor by which the continuous targets are scaled about the
-        shoulder with the tool; ``None`` = the ratio of the longest reaches,
-        ``(L1 + L2 + L3 + length) / (L1 + L2 + L3)``.
-    """
-
-    length: float = DEFAULT_TOOL_LENGTH_M
-    at_step: int = 21000
-    target_scale: typing.Optional[float] = None
-
-    def __post_init__(self):
-        check_range('length', self.length, 0.0, 0.5)
-        check_range('at_step', self.at_step, 0, 10 ** 9)
-        if self.target_scale is not None:
-            check_range('target_scale', self.target_scale, 0.1, 10.0)
-
-
-@dataclasses.dataclass(frozen=True)
-class EvalConfig:
-    """
-    The no-learning evaluations.
-
-    :param every: babbling steps between evaluations (the paper's E).
-    :param protocol: ``continuous`` (the paper's task) or ``static``.
-    :param measure: ``stop_end`` (end of each stop) or ``stop_start`` (when it stops).
-    :param iterations: length of the continuous target sequence.
-    :param stops: stops of the target in it (cycles of moving then holding).
-    :param hold_fraction: share of each cycle in which the target holds still.
-    :param static_targets: targets of the static task.
-    :param static_steps: steps allowed per static target.
-    :param within_m: a reach ending within this distance counts as reached (m).
-    :param recovery_factor: recovered when the error is back within this factor of its
-        value before the tool.
-    :param explore_hold_max: longest hold of the exploration that records the continuous
-        task (its own babbling, independent of ``babble.*`` so the task stays the same
-        when the babbling under test changes).
-    :param explore_limit: what that exploration does at a limit (``push`` or ``turn``).
-    """
-
-    every: int = 1000
-    protocol: str = 'continuous'
-    measure: str = 'stop_end'
-    iterations: int = 5000
-    stops: int = 120
-    hold_fraction: float = 0.5
-    static_targets: int = 200
-    static_steps: int = 300
-    within_m: float = 0.005
-    recovery_factor: float = 1.5
-    explore_hold_max: int = 100
-    explore_limit: str = 'push'
-
-    def __post_init__(self):
-        check_range('every', self.every, 1, 10 ** 9)
-        check_choice('protocol', self.protocol, ('continuous', 'static'))
-        check_choice('measure', self.measure, MEASURES)
-        check_range('stops', self.stops, 1, 10 ** 6)
-        check_range('iterations', self.iterations, 2 * self.stops, 10 ** 8)
-        check_range('hold_fraction', self.hold_fraction, 0.0, 1.0, low_open=True,
-                    high_open=True)
-        check_range('static_targets', self.static_targets, 1, 10 ** 6)
-        check_range('static_steps', self.static_steps, 1, 10 ** 6)
-        check_range('within_m', self.within_m, 0.0, 10.0, low_open=True)
-        check_range('recovery_factor', self.recovery_factor, 1.0, 100.0)
-        check_range('explore_hold_max', self.explore_hold_max, 1, 10 ** 6)
-        check_choice('explore_limit', self.explore_limit, ('push', 'turn'))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -173,16 +84,6 @@ class OracleGroupConfig:
         return OracleConfig(self.select, self.respect_limits, self.magnitude)
 
 
-def _default_as():
-    # Granularity 1 - 0.99: about 1.4 cm of mean per-axis distance in the 1.4 m box.
-    return ASConfig(vigilance=0.99)
-
-
-def _default_dsm():
-    # About 4 mm of integrated prediction error per axis before a law is recruited.
-    return DSMConfig(vigilance=0.003)
-
-
 @dataclasses.dataclass(frozen=True)
 class KatanaExperimentConfig:
     """
@@ -195,8 +96,8 @@ class KatanaExperimentConfig:
     :param workers: processes running seeds in parallel.
     """
 
-    seed: int = 0
-    steps: int = 42000
+    seed: int = SEED
+    steps: int = STEPS
     body: str = 'kinematic'
     vision: str = 'truth'
     workers: int = 2
@@ -204,8 +105,8 @@ class KatanaExperimentConfig:
     babble: BabblingConfig = dataclasses.field(default_factory=BabblingConfig)
     tool: ToolConfig = dataclasses.field(default_factory=ToolConfig)
     eval: EvalConfig = dataclasses.field(default_factory=EvalConfig)  # noqa: A003
-    as_: ASConfig = dataclasses.field(default_factory=_default_as)
-    dsm: DSMConfig = dataclasses.field(default_factory=_default_dsm)
+    as_: ASConfig = dataclasses.field(default_factory=default_as_config)
+    dsm: DSMConfig = dataclasses.field(default_factory=default_dsm_config)
     rl: RLConfig = dataclasses.field(default_factory=RLConfig)
     oracle: OracleGroupConfig = dataclasses.field(default_factory=OracleGroupConfig)
 
@@ -267,38 +168,6 @@ def work_units(config):
     else:
         per_group = config.eval.static_steps
     return config.steps + n_evals + 4 * groups * per_group
-
-
-def build_tasks(config, arm, tool_arm, rng_task, rng_static):
-    """
-    Build the reaching tasks of one seed, with and without the tool.
-
-    :return: dict with ``scale`` and the tasks ``continuous``, ``continuous_tool``,
-        ``static``, ``static_tool`` (the ``_tool`` ones are None without a tool).
-    """
-    ev = config.eval
-    scale = config.tool.target_scale
-    if scale is None:
-        scale = tool_arm.reach_m / arm.reach_m
-
-    def reachable_with_tool(point):
-        # A coarse grid of orientations: a posture it finds is exact, so an accepted
-        # point is reachable; a few reachable ones may be refused, which is harmless.
-        return tool_arm.inverse(scale_points(point, scale, SHOULDER_M), n_orientations=240)[1]
-    accept = reachable_with_tool if config.has_tool else None
-    start = arm.mid_posture()
-    explore = BabblingConfig(hold_max=ev.explore_hold_max, limit=ev.explore_limit)
-    task = make_continuous_task(arm, rng_task, ev.iterations, ev.stops, ev.hold_fraction,
-                                explore, start, accept)
-    static = make_static_task(arm, rng_static, ev.static_targets, ev.static_steps, start)
-    out = {'scale': float(scale), 'continuous': task, 'static': static,
-           'continuous_tool': None, 'static_tool': None}
-    if config.has_tool:
-        postures, ok = tool_arm.inverse(scale_points(task.stop_targets, scale, SHOULDER_M))
-        assert ok.all(), 'accepted stops must be reachable with the tool'
-        out['continuous_tool'] = task.scaled(scale, SHOULDER_M, postures)
-        out['static_tool'] = static.for_body(tool_arm)
-    return out
 
 
 def _tile(task, copies):
@@ -572,5 +441,6 @@ def reproduce(out_dir, seeds=1, overrides=None, progress=True):
     return summary
 
 
-__all__ = ['ArmConfig', 'as_dict', 'EvalConfig', 'KatanaExperimentConfig', 'make_config',
-           'MODELS', 'OracleGroupConfig', 'reproduce', 'run_seed', 'run_seeds', 'ToolConfig']
+__all__ = ['ArmConfig', 'as_dict', 'build_tasks', 'EvalConfig', 'KatanaExperimentConfig',
+           'make_config', 'MODELS', 'OracleGroupConfig', 'reproduce', 'run_seed', 'run_seeds',
+           'ToolConfig']

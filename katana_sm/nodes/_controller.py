@@ -45,17 +45,17 @@ import os
 from katana_sm.core.checkpoint import load_checkpoint, save_checkpoint
 from katana_sm.core.config import check_choice, check_range
 from katana_sm.core.controller import ControllerConfig, ControllerCore
+from katana_sm.core.defaults import ArmConfig, MODEL_DEFAULTS
 from katana_sm.core.katana import JOINT_NAMES, katana_space
 from katana_sm.core.models import build_model
-from katana_sm.experiments.katana import KatanaExperimentConfig
 from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_float_array,
                                    read_array, read_joint_positions, read_point, stamp_ns)
 from katana_sm.ros.interface import Node
 from katana_sm.ros.realtime import set_thread_priority
 import numpy as np
 
-#: Config group of each model in parameter names and its default (the harness's).
-_GROUPS = {'AS': ('as', 'as_'), 'DSM': ('dsm', 'dsm'), 'RL': ('rl', 'rl')}
+#: Config group of each model in parameter names.
+_GROUPS = {'AS': 'as', 'DSM': 'dsm', 'RL': 'rl'}
 
 
 class ControllerNode(Node):
@@ -68,13 +68,12 @@ class ControllerNode(Node):
 
     def __init__(self, model_name, node_name):
         super().__init__(node_name)
-        group, attr = _GROUPS[model_name]
-        defaults = KatanaExperimentConfig()
-        model_config = self.declare_config(getattr(defaults, attr), group + '.')
+        group = _GROUPS[model_name]
+        model_config = self.declare_config(MODEL_DEFAULTS[model_name](), group + '.')
         self.control = self.declare_config(ControllerConfig(), 'controller.')
         p = self.declare_parameters({
             'seed': 0,
-            'step': defaults.arm.step,
+            'step': ArmConfig().step,
             'mode': 'realtime',
             'state_timeout_s': 0.5,
             'sync_tolerance_s': 0.1,

@@ -30,10 +30,10 @@ The generator is seeded like the lock-step harness's (the first of five streams
 spawned from ``seed``), so the graph babbles exactly as the harness does.
 """
 
-from katana_sm.core.babbling import RandomBabbling
+from katana_sm.core.babbling import BabblingConfig, RandomBabbling
 from katana_sm.core.config import check, check_choice, check_range
+from katana_sm.core.defaults import ArmConfig
 from katana_sm.core.katana import JOINT_NAMES, katana_space
-from katana_sm.experiments.katana import KatanaExperimentConfig
 from katana_sm.nodes._edge import BadMessage, make_float_array, read_joint_positions, stamp_ns
 from katana_sm.ros.interface import Node, run
 import numpy as np
@@ -46,10 +46,9 @@ class Babbling(Node):
 
     def __init__(self):
         super().__init__('babbling')
-        defaults = KatanaExperimentConfig()
-        config = self.declare_config(defaults.babble, 'babble.')
+        config = self.declare_config(BabblingConfig(), 'babble.')
         p = self.declare_parameters({
-            'seed': 0, 'step': defaults.arm.step, 'mode': 'realtime', 'rate_hz': 100.0,
+            'seed': 0, 'step': ArmConfig().step, 'mode': 'realtime', 'rate_hz': 100.0,
             'arms': ['/as', '/dsm', '/rl']})
         check_choice('mode', p['mode'], ('lockstep', 'realtime'))
         check_range('rate_hz', p['rate_hz'], 0.0, 10_000.0, low_open=True)

@@ -27,13 +27,10 @@ evaluation appends one row per model to ``csv_path`` and publishes the rows on
 import csv
 import os
 
-from katana_sm.metrics_feed import MetricsFeed
+from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
 from katana_sm.nodes._edge import BadMessage, make_diagnostics
 from katana_sm.ros.interface import Node, run
 import numpy as np
-
-CSV_FIELDS = ('step', 'tool', 'model', 'stops', 'missing', 'neurons', 'mean_m', 'median_m',
-              'p90_m')
 
 
 class MetricsRecorder(Node):

@@ -36,7 +36,7 @@ change it also waits until every controller reports the new phase on its
 
 from katana_sm.core.config import check, check_choice, check_range, ConfigError
 from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, JOINT_NAMES, KatanaArm, workspace_box
-from katana_sm.experiments.katana import build_tasks, KatanaExperimentConfig
+from katana_sm.core.protocol import build_tasks, ProtocolConfig
 from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_point, read_diagnostics,
                                    read_joint_positions, stamp_ns)
 from katana_sm.ros import params
@@ -49,7 +49,7 @@ class ReachingTask(Node):
 
     def __init__(self):
         super().__init__('reaching_task')
-        defaults = KatanaExperimentConfig()
+        defaults = ProtocolConfig()
         p = self.declare_parameters({
             'seed': defaults.seed, 'steps': defaults.steps, 'mode': 'realtime',
             'rate_hz': 100.0, 'arms': ['/as', '/dsm', '/rl'], 'frame_id': 'base_link',
@@ -68,7 +68,7 @@ class ReachingTask(Node):
         check('arms', len(p['arms']) > 0, 'needs at least one arm namespace')
         if groups['eval'].protocol != 'continuous':
             raise ConfigError('eval.protocol', 'the node graph runs the continuous task only')
-        self.config = KatanaExperimentConfig(
+        self.config = ProtocolConfig(
             seed=p['seed'], steps=p['steps'], eval=groups['eval'], tool=groups['tool'],
             babble=groups['babble'], arm=groups['arm'])
         self.params = p

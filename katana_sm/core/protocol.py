@@ -1,0 +1,166 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The continuous protocol's parts that the lock-step harness and the node graph share.
+
+The tool (:class:`ToolConfig`), the evaluations (:class:`EvalConfig`), what the
+conductor of the node graph needs of a run (:class:`ProtocolConfig`), and the
+reaching tasks of a seed (:func:`build_tasks`), built the same way by the harness
+(:mod:`katana_sm.experiments.katana`) and by the ``reaching_task`` node.
+"""
+
+import dataclasses
+import typing
+
+from katana_sm.core.babbling import BabblingConfig
+from katana_sm.core.config import check_choice, check_range
+from katana_sm.core.defaults import ArmConfig, SEED, STEPS
+from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, SHOULDER_M
+from katana_sm.core.reaching import (make_continuous_task, make_static_task, MEASURES,
+                                     scale_points)
+
+
+@dataclasses.dataclass(frozen=True)
+class ToolConfig:
+    """
+    The tool added during the run.
+
+    :param length: length the tool adds to the last segment (m).
+    :param at_step: babbling step at which it is added (>= the run's steps: never).
+    :param target_scale: factor by which the continuous targets are scaled about the
+        shoulder with the tool; ``None`` = the ratio of the longest reaches,
+        ``(L1 + L2 + L3 + length) / (L1 + L2 + L3)``.
+    """
+
+    length: float = DEFAULT_TOOL_LENGTH_M
+    at_step: int = 21000
+    target_scale: typing.Optional[float] = None
+
+    def __post_init__(self):
+        check_range('length', self.length, 0.0, 0.5)
+        check_range('at_step', self.at_step, 0, 10 ** 9)
+        if self.target_scale is not None:
+            check_range('target_scale', self.target_scale, 0.1, 10.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class EvalConfig:
+    """
+    The no-learning evaluations.
+
+    :param every: babbling steps between evaluations (the paper's E).
+    :param protocol: ``continuous`` (the paper's task) or ``static``.
+    :param measure: ``stop_end`` (end of each stop) or ``stop_start`` (when it stops).
+    :param iterations: length of the continuous target sequence.
+    :param stops: stops of the target in it (cycles of moving then holding).
+    :param hold_fraction: share of each cycle in which the target holds still.
+    :param static_targets: targets of the static task.
+    :param static_steps: steps allowed per static target.
+    :param within_m: a reach ending within this distance counts as reached (m).
+    :param recovery_factor: recovered when the error is back within this factor of its
+        value before the tool.
+    :param explore_hold_max: longest hold of the exploration that records the continuous
+        task (its own babbling, independent of ``babble.*`` so the task stays the same
+        when the babbling under test changes).
+    :param explore_limit: what that exploration does at a limit (``push`` or ``turn``).
+    """
+
+    every: int = 1000
+    protocol: str = 'continuous'
+    measure: str = 'stop_end'
+    iterations: int = 5000
+    stops: int = 120
+    hold_fraction: float = 0.5
+    static_targets: int = 200
+    static_steps: int = 300
+    within_m: float = 0.005
+    recovery_factor: float = 1.5
+    explore_hold_max: int = 100
+    explore_limit: str = 'push'
+
+    def __post_init__(self):
+        check_range('every', self.every, 1, 10 ** 9)
+        check_choice('protocol', self.protocol, ('continuous', 'static'))
+        check_choice('measure', self.measure, MEASURES)
+        check_range('stops', self.stops, 1, 10 ** 6)
+        check_range('iterations', self.iterations, 2 * self.stops, 10 ** 8)
+        check_range('hold_fraction', self.hold_fraction, 0.0, 1.0, low_open=True,
+                    high_open=True)
+        check_range('static_targets', self.static_targets, 1, 10 ** 6)
+        check_range('static_steps', self.static_steps, 1, 10 ** 6)
+        check_range('within_m', self.within_m, 0.0, 10.0, low_open=True)
+        check_range('recovery_factor', self.recovery_factor, 1.0, 100.0)
+        check_range('explore_hold_max', self.explore_hold_max, 1, 10 ** 6)
+        check_choice('explore_limit', self.explore_limit, ('push', 'turn'))
+
+
+@dataclasses.dataclass(frozen=True)
+class ProtocolConfig:
+    """
+    What the conductor of the node graph runs: the schedule and the tasks of a seed.
+
+    :param seed: the seed the tasks (and the babbling) are built from.
+    :param steps: babbling steps in all (before and after the tool).
+    """
+
+    seed: int = SEED
+    steps: int = STEPS
+    arm: ArmConfig = dataclasses.field(default_factory=ArmConfig)
+    babble: BabblingConfig = dataclasses.field(default_factory=BabblingConfig)
+    tool: ToolConfig = dataclasses.field(default_factory=ToolConfig)
+    eval: EvalConfig = dataclasses.field(default_factory=EvalConfig)  # noqa: A003
+
+    def __post_init__(self):
+        check_range('seed', self.seed, 0, 2 ** 63 - 1)
+        check_range('steps', self.steps, 0, 10 ** 9)
+
+    @property
+    def has_tool(self):
+        return self.tool.at_step <= self.steps
+
+
+def build_tasks(config, arm, tool_arm, rng_task, rng_static):
+    """
+    Build the reaching tasks of one seed, with and without the tool.
+
+    :param config: anything with ``eval``, ``tool`` and ``has_tool`` (a
+        :class:`ProtocolConfig`, or the harness's whole configuration).
+
+    :return: dict with ``scale`` and the tasks ``continuous``, ``continuous_tool``,
+        ``static``, ``static_tool`` (the ``_tool`` ones are None without a tool).
+    """
+    ev = config.eval
+    scale = config.tool.target_scale
+    if scale is None:
+        scale = tool_arm.reach_m / arm.reach_m
+
+    def reachable_with_tool(point):
+        # A coarse grid of orientations: a posture it finds is exact, so an accepted
+        # point is reachable; a few reachable ones may be refused, which is harmless.
+        return tool_arm.inverse(scale_points(point, scale, SHOULDER_M), n_orientations=240)[1]
+    accept = reachable_with_tool if config.has_tool else None
+    start = arm.mid_posture()
+    explore = BabblingConfig(hold_max=ev.explore_hold_max, limit=ev.explore_limit)
+    task = make_continuous_task(arm, rng_task, ev.iterations, ev.stops, ev.hold_fraction,
+                                explore, start, accept)
+    static = make_static_task(arm, rng_static, ev.static_targets, ev.static_steps, start)
+    out = {'scale': float(scale), 'continuous': task, 'static': static,
+           'continuous_tool': None, 'static_tool': None}
+    if config.has_tool:
+        postures, ok = tool_arm.inverse(scale_points(task.stop_targets, scale, SHOULDER_M))
+        assert ok.all(), 'accepted stops must be reachable with the tool'
+        out['continuous_tool'] = task.scaled(scale, SHOULDER_M, postures)
+        out['static_tool'] = static.for_body(tool_arm)
+    return out
