@@ -18,10 +18,12 @@ A reaching experiment's messages into a :class:`~katana_sm.core.recorder.StopRec
 The one piece the live ``metrics_recorder`` node and the bag analysis share, so that
 they compute the same numbers from the same messages: each arm's ``hand_position``,
 each controller's ``metrics`` (its neuron count and model name) and the reaching
-task's ``/experiment/events``.
+task's ``/experiment/events``. A stop is measured with each arm's hand sample nearest
+its stamp within ``tolerance_s`` (:class:`~katana_sm.core.recorder.StopRecorder`),
+live and in a bag alike.
 """
 
-from katana_sm.core.recorder import StopRecorder
+from katana_sm.core.recorder import DEFAULT_TOLERANCE_S, StopRecorder
 from katana_sm.nodes._edge import BadMessage, read_diagnostics, read_point, stamp_ns
 import numpy as np
 
@@ -35,12 +37,14 @@ class MetricsFeed:
     Feed messages to a stop recorder; rows come out when an evaluation ends.
 
     :param arms: arm namespaces, e.g. ``('/as', '/dsm', '/rl')``.
+    :param tolerance_s: largest distance (s) between a stop's stamp and the hand
+        sample that measures it.
     """
 
-    def __init__(self, arms):
+    def __init__(self, arms, tolerance_s=DEFAULT_TOLERANCE_S):
         self.arms = [a.rstrip('/') for a in arms]
         self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
-        self.recorder = StopRecorder(self.arms)
+        self.recorder = StopRecorder(self.arms, tolerance_s=tolerance_s)
         #: ``(step, tool)`` of an evaluation that started and has not ended, or None.
         self.open_evaluation = None
 

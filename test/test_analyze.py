@@ -64,6 +64,51 @@ def test_the_error_at_every_stop_is_the_hand_to_target_distance(tmp_path, run, s
     assert summary['warnings'] == []
 
 
+REAL_TIME_OFFSETS_NS = (3_000_000, -4_000_000, 2_000_000)
+
+
+def test_a_real_time_bag_is_measured_with_the_hand_sample_nearest_each_stop(tmp_path):
+    # In real time hands carry the arm's clock, stops the conductor's: on main every
+    # stop of such a bag went missing.
+    messages, expected = synthetic_run(hand_offsets_ns=REAL_TIME_OFFSETS_NS)
+    bag = write_bag(tmp_path / 'bag', messages)
+    rows = by_key(analyze(bag, tmp_path / 'out', figures=False)['rows'])
+    for e in expected:
+        row = rows[(e['step'], e['tool'], e['model'])]
+        assert (row['stops'], row['missing']) == (4, 0), row
+        assert row['errors_m'] == pytest.approx(e['errors_m'], abs=1e-15)
+    tight = analyze(bag, tmp_path / 'tight', figures=False, tolerance_s=0.001)
+    assert all(r['missing'] == 4 and r['mean_m'] is None for r in tight['rows'])
+    assert tight['config']['stop_tolerance_s'] == 0.001
+
+
+def test_the_live_recorders_feed_and_the_bag_analysis_give_the_same_rows(tmp_path):
+    from katana_sm.metrics_feed import MetricsFeed
+    from test_bag_support import ARMS
+
+    messages, _ = synthetic_run(hand_offsets_ns=REAL_TIME_OFFSETS_NS)
+    live = MetricsFeed(ARMS)
+    live_rows = []
+    for topic, _, data in messages:
+        if topic == '/experiment/events':
+            event = STORE.deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray')
+            live_rows += live.event(event)
+        elif topic.endswith('/hand_position'):
+            live.hand(topic.rpartition('/')[0],
+                      STORE.deserialize_cdr(data, 'geometry_msgs/msg/PointStamped'))
+        else:
+            live.metrics(topic.rpartition('/')[0],
+                         STORE.deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray'))
+    bag = write_bag(tmp_path / 'bag', messages)
+    assert analyze(bag, tmp_path / 'out', figures=False)['rows'] == live_rows
+
+
+def test_a_negative_stop_tolerance_is_refused_naming_the_option(capsys):
+    with pytest.raises(SystemExit):
+        analyze_main(['some.bag', '--out', 'x', '--stop-tolerance', '-1'])
+    assert '--stop-tolerance' in capsys.readouterr().err
+
+
 def test_the_summary_has_reproduces_form_with_before_after_and_final(tmp_path, run):
     messages, expected = run
     summary = analyze(write_bag(tmp_path / 'bag', messages), tmp_path / 'out')

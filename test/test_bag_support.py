@@ -182,13 +182,18 @@ ARMS = ('/as', '/dsm', '/rl')
 MODELS = ('AS', 'DSM', 'RL')
 
 
-def synthetic_run(evaluations=((0, False), (100, False), (100, True), (200, True)), stops=4):
+def synthetic_run(evaluations=((0, False), (100, False), (100, True), (200, True)), stops=4,
+                  hand_offsets_ns=None):
     """
     Return ``(messages, expected)``: a run's messages in receive order and its rows.
 
     Each arm ``k`` ends stop ``s`` of evaluation ``e`` at ``target + offset`` with a
     known offset, so the error of every stop is known; neuron counts grow per
     evaluation and are reported before each start.
+
+    :param hand_offsets_ns: as in real time, each arm's hand stamped on its own clock:
+        ``offset[k]`` ns after the stop's stamp, a period (10 ms) after a sample 1 m
+        away, which a recorder that picks the wrong sample would measure.
     """
     messages = []
     expected = []
@@ -204,13 +209,20 @@ def synthetic_run(evaluations=((0, False), (100, False), (100, True), (200, True
             'iterations': 10 * stops})))
         errors = {m: [] for m in MODELS}
         for s in range(stops):
-            t += 1000
+            # In real time stops are far apart compared with the hand's period.
+            t += 1000 if hand_offsets_ns is None else 100_000_000
             stamp = t
             target = (0.3 + 0.01 * s, -0.1 * e, 0.2)
             for k, (arm, model) in enumerate(zip(ARMS, MODELS)):
                 hand = (target[0] + 0.001 * (k + 1) * (s + 1) / (e + 1), target[1], target[2])
+                hand_stamp = stamp
+                if hand_offsets_ns is not None:
+                    hand_stamp += hand_offsets_ns[k]
+                    t += 10
+                    messages.append((arm + '/hand_position', t, point(
+                        hand_stamp - 10_000_000, (hand[0] + 1.0, hand[1], hand[2]))))
                 t += 10
-                messages.append((arm + '/hand_position', t, point(stamp, hand)))
+                messages.append((arm + '/hand_position', t, point(hand_stamp, hand)))
                 errors[model].append(float(np.linalg.norm(np.subtract(hand, target))))
             t += 10
             messages.append(('/experiment/events', t, diagnostics(t, 'reaching_task', {

@@ -61,3 +61,64 @@ def test_an_arm_already_measured_is_not_measured_again_while_another_lags():
     rec.hand('b', 2, [0.0, 4.0, 0.0])
     rows = {r['model']: r['errors_m'] for r in rec.end()}
     assert rows == {'a': [1.0, 2.0], 'b': [3.0, 4.0]}
+
+
+def real_time_run(rec, offsets_ns, period_ns=10_000_000, stops=4):
+    """
+    Feed ``rec`` a real-time evaluation: hands every period on each arm's own clock.
+
+    The arm ``k``'s samples are stamped ``offsets_ns[k]`` after the conductor's period
+    marks; the hand sits at ``(stamp_s, 0, 0)`` so an error tells which sample was used.
+    Stop ``s`` ends at the conductor's mark ``10 * (s + 1)``; its target is the origin.
+    """
+    rec.start(0, False)
+    for t in range(10 * stops + 3):
+        for arm, offset in offsets_ns.items():
+            stamp = t * period_ns + offset
+            rec.hand(arm, stamp, [stamp * 1e-9, 0.0, 0.0])
+        if t % 10 == 0 and t:
+            rec.stop(t * period_ns, [0.0, 0.0, 0.0])
+    return {r['model']: r for r in rec.end()}
+
+
+def test_in_real_time_a_stop_is_measured_with_the_hand_sample_nearest_its_stamp():
+    # On main the hand was looked up at the stop's exact stamp: every stop went missing.
+    rows = real_time_run(StopRecorder(['AS', 'DSM']), {'AS': 3_000_000, 'DSM': 7_000_000})
+    for model, nearest in (('AS', 0.003), ('DSM', -0.003)):
+        row = rows[model]
+        assert (row['stops'], row['missing']) == (4, 0), row
+        # Stop s at 0.1 (s + 1) s: AS's sample 3 ms after it, DSM's 3 ms before.
+        assert row['errors_m'] == pytest.approx([0.1 * (s + 1) + nearest for s in range(4)])
+
+
+def test_a_hand_sample_further_than_the_tolerance_does_not_measure_the_stop():
+    rows = real_time_run(StopRecorder(['AS'], tolerance_s=0.002), {'AS': 3_000_000})
+    assert (rows['AS']['missing'], rows['AS']['mean_m']) == (4, None)
+    rows = real_time_run(StopRecorder(['AS'], tolerance_s=0.003), {'AS': 3_000_000})
+    assert rows['AS']['missing'] == 0
+
+
+def test_a_stop_waits_for_a_sample_after_its_stamp_which_may_be_nearer():
+    rec = StopRecorder(['a'], tolerance_s=0.01)
+    rec.start(0, False)
+    rec.hand('a', 990, [1.0, 0.0, 0.0])
+    rec.stop(1000, [0.0, 0.0, 0.0])
+    rec.hand('a', 1004, [2.0, 0.0, 0.0])   # nearer than the one before
+    rec.hand('a', 1001, [9.0, 0.0, 0.0])   # out of order: the stop is settled already
+    assert rec.end()[0]['errors_m'] == [2.0]
+
+
+def test_of_two_samples_as_near_the_earlier_measures_and_the_last_stop_settles_at_the_end():
+    rec = StopRecorder(['a'], tolerance_s=0.01)
+    rec.start(0, False)
+    rec.hand('a', 995, [1.0, 0.0, 0.0])
+    rec.hand('a', 1005, [2.0, 0.0, 0.0])
+    rec.stop(1000, [0.0, 0.0, 0.0])
+    rec.stop(2000, [0.0, 0.0, 0.0])        # its hand after it never comes
+    rec.hand('a', 1998, [3.0, 0.0, 0.0])
+    assert rec.end()[0]['errors_m'] == [1.0, 3.0]
+
+
+def test_a_negative_tolerance_is_refused():
+    with pytest.raises(ValueError, match='tolerance_s'):
+        StopRecorder(['a'], tolerance_s=-0.1)

@@ -20,24 +20,48 @@ of each arm (stamped), the task's events (an evaluation starts, a stop ends at
 a stamp with a target, the evaluation ends) and each model's neuron count; it
 returns one row per evaluation and model: the errors at the stops, their mean,
 median and 90th percentile, and the neurons.
+
+A stop is measured with each arm's hand sample **nearest the stop's stamp**, among
+the samples received before the evaluation ends, if it lies within
+``tolerance_s`` of it; otherwise the stop counts as missing. In lock-step every
+stamp is the simulated time of one arm step, so the nearest sample is the one of
+the same stamp; in real time the stop carries the conductor's clock and the hand
+the arm's (or the tracker's), which never coincide: both are the ROS time the
+nodes stamp with (simulated time under ``use_sim_time``). As each arm's samples
+arrive in stamp order, a stop is settled as soon as a sample at or after its
+stamp has arrived; the stops still open when the evaluation ends take the
+nearest sample there is. The live recorder and the bag analysis apply this
+same rule to the same messages in the same order, so they give the same rows.
 """
 
+import bisect
+
 import numpy as np
+
+#: Default largest distance (s) between a stop's stamp and the hand sample that
+#: measures it: five periods of the default 100 Hz arm, three of a 30 Hz camera.
+DEFAULT_TOLERANCE_S = 0.05
 
 
 class StopRecorder:
     """
-    Pair each stop's target with every arm's hand at the stop's stamp.
+    Pair each stop's target with every arm's hand sample nearest the stop's stamp.
 
     :param arms: arm names (e.g. ``['AS', 'DSM', 'RL']``).
     :param history: hand samples kept per arm (a stop event may arrive before
         or after the hand it refers to).
+    :param tolerance_s: largest distance (s) between a stop's stamp and the hand
+        sample that measures it; 0 asks for the same stamp.
     """
 
-    def __init__(self, arms, history=4096):
+    def __init__(self, arms, history=4096, tolerance_s=DEFAULT_TOLERANCE_S):
+        if not tolerance_s >= 0:
+            raise ValueError(f'tolerance_s must be >= 0, got {tolerance_s!r}')
         self.arms = list(arms)
         self.history = int(history)
-        self._hands = {a: {} for a in self.arms}
+        self.tolerance_ns = int(round(float(tolerance_s) * 1e9))
+        self._stamps = {a: [] for a in self.arms}   # sorted
+        self._hands = {a: {} for a in self.arms}    # stamp -> xyz
         self._neurons = dict.fromkeys(self.arms, 0)
         self._eval = None
         self._waiting = []
@@ -47,11 +71,15 @@ class StopRecorder:
         """Record ``arm``'s hand at ``stamp_ns``."""
         if arm not in self._hands:
             return
-        hands = self._hands[arm]
-        hands[int(stamp_ns)] = np.asarray(xyz, dtype=float)
-        if len(hands) > self.history:
-            for key in sorted(hands)[:len(hands) - self.history]:
-                del hands[key]
+        stamp = int(stamp_ns)
+        hands, stamps = self._hands[arm], self._stamps[arm]
+        if stamp not in hands:
+            bisect.insort(stamps, stamp)
+        hands[stamp] = np.asarray(xyz, dtype=float)
+        if len(stamps) > self.history:
+            for old in stamps[:len(stamps) - self.history]:
+                del hands[old]
+            del stamps[:len(stamps) - self.history]
         self._resolve()
 
     def neurons(self, arm, count):
@@ -74,16 +102,39 @@ class StopRecorder:
                               'target': np.asarray(target, dtype=float), 'eval': self._eval})
         self._resolve()
 
-    def _resolve(self):
+    def nearest(self, arm, stamp_ns):
+        """
+        Return ``(stamp, settled)``: ``arm``'s sample nearest ``stamp_ns``, within the tolerance.
+
+        ``stamp`` is None when no sample received so far lies within the tolerance; of two
+        as near, the earlier. ``settled`` says that no later sample can be nearer (one at
+        or after ``stamp_ns`` has arrived).
+        """
+        stamps = self._stamps[arm]
+        i = bisect.bisect_left(stamps, stamp_ns)
+        near = [s for s in stamps[max(0, i - 1):i + 1] if abs(s - stamp_ns) <= self.tolerance_ns]
+        best = min(near, key=lambda s: (abs(s - stamp_ns), s)) if near else None
+        return best, i < len(stamps)
+
+    def _measure(self, stop, arm, final):
+        """Measure ``stop`` on ``arm`` if its sample is settled (or ``final``); return if done."""
+        stamp, settled = self.nearest(arm, stop['stamp'])
+        if not (settled or final):
+            return False
+        if stamp is not None:
+            stop['eval']['errors'][arm][stop['index']] = float(
+                np.linalg.norm(self._hands[arm][stamp] - stop['target']))
+        stop['done'].add(arm)
+        return True
+
+    def _resolve(self, final_eval=None):
         still = []
         for stop in self._waiting:
+            final = stop['eval'] is final_eval
             for arm in self.arms:
-                hand = self._hands[arm].get(stop['stamp'])
-                if arm not in stop['done'] and hand is not None:
-                    stop['eval']['errors'][arm][stop['index']] = float(
-                        np.linalg.norm(hand - stop['target']))
-                    stop['done'].add(arm)
-            if len(stop['done']) < len(self.arms):
+                if arm not in stop['done']:
+                    self._measure(stop, arm, final)
+            if len(stop['done']) < len(self.arms) and not final:
                 still.append(stop)
         self._waiting = still
 
@@ -91,7 +142,8 @@ class StopRecorder:
         """
         End the evaluation; return its rows (one per arm), also kept in :attr:`rows`.
 
-        A stop whose hand never arrived counts as missing (``missing`` in the row).
+        A stop with no hand sample within the tolerance counts as missing (``missing``
+        in the row).
         """
         ev, self._eval = self._eval, None
         if ev is None:
@@ -100,7 +152,7 @@ class StopRecorder:
         # the whole evaluation; at its start a controller's report may still be on
         # its way (it comes from another publisher than the task's start event).
         ev['neurons'] = dict(self._neurons)
-        self._waiting = [w for w in self._waiting if w['eval'] is not ev]
+        self._resolve(final_eval=ev)
         rows = []
         for arm in self.arms:
             measured = ev['errors'][arm]

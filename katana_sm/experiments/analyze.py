@@ -20,7 +20,9 @@ The bag (ours, or one ``ros2 bag record`` made of the same topics) must hold
 ``--hand-topic`` names) and ``<arm>/metrics``. Its messages are replayed, in the
 order the recorder received them, into the live recorder's own
 :class:`katana_sm.core.recorder.StopRecorder`, through the same edge functions as
-:mod:`katana_sm.nodes.metrics_recorder`, so the rows are the live recorder's rows.
+:mod:`katana_sm.nodes.metrics_recorder`, with the same rule (each stop measured with
+the hand sample nearest its stamp, within ``--stop-tolerance``, the live recorder's
+``stop_tolerance_s``), so the rows are the live recorder's rows.
 Written to ``DIR``: ``metrics.csv`` (the live recorder's columns), ``summary.json``
 (the form of ``katana-sm reproduce katana``, one run, the models the bag has),
 ``summary.md`` and figures 7a, 7b, 8a, 8b.
@@ -39,6 +41,7 @@ import sys
 import time
 
 from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
+from katana_sm.core.recorder import DEFAULT_TOLERANCE_S
 from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
 from katana_sm.nodes._edge import BadMessage
 from katana_sm.ros.bag_read import BagError, open_bag
@@ -111,10 +114,11 @@ class Replay(MetricsFeed):
     warnings instead of logged.
 
     :param arms: arm namespaces, e.g. ``('/as', '/dsm', '/rl')``.
+    :param tolerance_s: largest distance (s) between a stop and its hand sample.
     """
 
-    def __init__(self, arms=DEFAULT_ARMS):
-        super().__init__(arms)
+    def __init__(self, arms=DEFAULT_ARMS, tolerance_s=DEFAULT_TOLERANCE_S):
+        super().__init__(arms, tolerance_s)
         self.rows = []
         self.dropped = []
 
@@ -134,16 +138,19 @@ class Replay(MetricsFeed):
             self.dropped.append(f'a {err}')
 
 
-def replay(bag, arms=DEFAULT_ARMS, store=None, hand=HAND_TOPIC):
+def replay(bag, arms=DEFAULT_ARMS, store=None, hand=HAND_TOPIC,
+           tolerance_s=DEFAULT_TOLERANCE_S):
     """
     Replay a bag's events, hands and metrics; return ``(rows, warnings)``.
 
     ``rows`` are the live recorder's rows (plus ``errors_m``, every stop's error).
+
+    :param tolerance_s: largest distance (s) between a stop's stamp and its hand sample.
     """
     store = store or _typestore()
     topics = needed_topics(arms, hand)
     handlers = {}
-    state = Replay(arms)
+    state = Replay(arms, tolerance_s)
     handlers[EVENTS_TOPIC] = state.on_event
     for arm in state.arms:
         handlers[f'{arm}/{hand}'] = lambda m, arm=arm: state.on_hand(arm, m)
@@ -362,7 +369,7 @@ def write_figures(rows, out_dir, tool_step):
 
 
 def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None,
-            figures=True, hand=HAND_TOPIC):
+            figures=True, hand=HAND_TOPIC, tolerance_s=DEFAULT_TOLERANCE_S):
     """
     Recompute the reaching metrics of a recorded run and write them to ``out_dir``.
 
@@ -373,6 +380,8 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
     :param figures: also write figures 7a, 7b, 8a, 8b.
     :param hand: the hand topic under each arm (``true_hand_position`` for a bag of the
         vision graph, whose recorder measures the simulator's true hand).
+    :param tolerance_s: largest distance (s) between a stop's stamp and the hand sample
+        that measures it (the live recorder's ``stop_tolerance_s``).
     :return: the summary (also ``summary.json``), with ``rows`` and ``files``.
     :raises AnalysisError: for a missing topic, a foreign type or no evaluation.
     :raises BagError: for a bag that cannot be read at all.
@@ -387,13 +396,14 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
     store = _typestore()
     with open_bag(bag) as opened:
         check_topics(opened, arms, store, hand)
-        rows, warnings = replay(opened, arms, store, hand)
+        rows, warnings = replay(opened, arms, store, hand, tolerance_s)
         if not rows:
             raise AnalysisError(f'{opened.path}: no complete evaluation in the bag (no start '
                                 f'and end events on {EVENTS_TOPIC})'
                                 + (f'; {"; ".join(warnings)}' if warnings else ''))
         summary = summarise(rows, opened, arms, within_m, recovery_factor, warnings,
                             time.perf_counter() - started)
+        summary['config']['stop_tolerance_s'] = float(tolerance_s)
     os.makedirs(out_dir, exist_ok=True)
     files = []
     path = os.path.join(out_dir, 'metrics.csv')
@@ -417,6 +427,17 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
 # -- command line ---------------------------------------------------------------------------------
 
 
+def _seconds(text):
+    """Parse a duration >= 0 (s) for argparse."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float('nan')
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f'expected a duration >= 0 in seconds, got {text!r}')
+    return value
+
+
 def add_analyze_arguments(parser):
     """Add ``analyze``'s arguments to an argparse parser (for ``katana-sm analyze``)."""
     parser.add_argument('bag', help='bag directory (or .mcap / .db3 file)')
@@ -426,6 +447,10 @@ def add_analyze_arguments(parser):
     parser.add_argument('--hand-topic', default=HAND_TOPIC, metavar='NAME',
                         help='hand topic under each arm (default hand_position; '
                              'true_hand_position for the vision graph)')
+    parser.add_argument('--stop-tolerance', type=_seconds, default=DEFAULT_TOLERANCE_S,
+                        metavar='S', help='largest distance (s) between a stop and the hand '
+                        f'sample that measures it (default {DEFAULT_TOLERANCE_S}, the live '
+                        "recorder's stop_tolerance_s)")
     parser.add_argument('--no-figures', action='store_true', help='write no figures')
     return parser
 
@@ -434,7 +459,7 @@ def run_analyze(args):
     """Run ``analyze`` from parsed arguments; print the table; return the exit code."""
     try:
         summary = analyze(args.bag, args.out, arms=args.arms, figures=not args.no_figures,
-                          hand=args.hand_topic)
+                          hand=args.hand_topic, tolerance_s=args.stop_tolerance)
     except (AnalysisError, BagError, OSError) as err:
         print(f'katana-sm analyze: error: {err}', file=sys.stderr)
         return 2

@@ -17,16 +17,19 @@
 
 It listens to ``/experiment/events`` (evaluation start, stop ends, evaluation
 end), to each arm's ``hand_position`` and to each controller's ``metrics``
-(its neuron count), pairs every stop's target with every hand at the stop's
-stamp (:class:`katana_sm.metrics_feed.MetricsFeed`, shared with the bag analysis),
-and at the end of each
-evaluation appends one row per model to ``csv_path`` and publishes the rows on
-``metrics`` (``diagnostic_msgs/DiagnosticArray``).
+(its neuron count), pairs every stop's target with every arm's hand sample
+nearest the stop's stamp, within ``stop_tolerance_s`` (the same stamp in
+lock-step; in real time the stop and the hand carry different nodes' clocks),
+with :class:`katana_sm.metrics_feed.MetricsFeed`, shared with the bag analysis,
+and at the end of each evaluation appends one row per model to ``csv_path`` and
+publishes the rows on ``metrics`` (``diagnostic_msgs/DiagnosticArray``).
 """
 
 import csv
 import os
 
+from katana_sm.core.config import check_range
+from katana_sm.core.recorder import DEFAULT_TOLERANCE_S
 from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
 from katana_sm.nodes._edge import BadMessage, make_diagnostics
 from katana_sm.ros.interface import Node, run
@@ -39,10 +42,12 @@ class MetricsRecorder(Node):
     def __init__(self):
         super().__init__('metrics_recorder')
         p = self.declare_parameters({'arms': ['/as', '/dsm', '/rl'],
-                                     'csv_path': 'metrics.csv'})
+                                     'csv_path': 'metrics.csv',
+                                     'stop_tolerance_s': DEFAULT_TOLERANCE_S})
+        check_range('stop_tolerance_s', p['stop_tolerance_s'], 0.0, 3600.0)
         self.check_parameters()  # before csv_path is truncated: a typo must not cost results
         self.params = p
-        self.feed = MetricsFeed(p['arms'])
+        self.feed = MetricsFeed(p['arms'], p['stop_tolerance_s'])
         self.arms = self.feed.arms
         self.pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray', 'metrics')
         self.create_subscription('diagnostic_msgs/msg/DiagnosticArray', '/experiment/events',
