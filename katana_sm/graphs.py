@@ -112,7 +112,9 @@ def run_graph(specs, env=None, until='katana_sm.nodes.reaching_task', timeout_s=
     """
     Start a graph, wait until the node ``until`` exits (or Ctrl-C/SIGTERM), stop all.
 
-    :return: the exit code of ``until`` (None if it was stopped from outside).
+    :return: the launcher's exit code if any node failed (a non-zero status, a death by a
+        signal; the launcher's log names them), else the exit code of ``until`` (None if
+        it was stopped from outside).
     """
     import signal
     import time
@@ -140,4 +142,6 @@ def run_graph(specs, env=None, until='katana_sm.nodes.reaching_task', timeout_s=
         launcher.shutdown()
         for signum, handler in previous.items():
             signal.signal(signum, handler)
+    if launcher.failures():
+        return launcher.exit_code()
     return watched[0].returncode if watched else None

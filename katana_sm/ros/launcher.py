@@ -20,6 +20,11 @@ calls the module's ``main(args)``) in its own process group, with
 ``KATANA_SM_BACKEND=dds``. On Ctrl-C or SIGTERM the launcher sends SIGINT to every
 group, then SIGTERM and finally SIGKILL to those still alive after the grace period.
 On Linux a child also gets SIGTERM if the launcher itself dies, so nothing is orphaned.
+
+The launch fails (a non-zero exit code, each failed node named) when a node failed
+(a non-zero exit status), died by a signal before it was asked to stop (a crash,
+an OOM kill), or had to be killed with SIGKILL because it ignored SIGINT and SIGTERM.
+A node that stops when asked, by the signal it was sent, has stopped cleanly.
 """
 
 import ctypes
@@ -87,6 +92,13 @@ def _yaml_scalar(value):
     return str(value)
 
 
+def _signal_name(signum):
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f'signal {signum}'
+
+
 def _die_with_parent():
     """In the child, before exec: get SIGTERM when the launcher dies (Linux only)."""
     try:
@@ -113,6 +125,11 @@ class Launcher:
         self.log = log or sys.stderr
         self.processes = []
         self._stop = False
+        #: pid -> the last signal the launcher sent it to stop it.
+        self._sent = {}
+        #: pids that had exited before the launcher began to stop the graph.
+        self._ended_early = set()
+        self._stopping = False
 
     def _say(self, text):
         print(f'[launcher] {text}', file=self.log, flush=True)
@@ -135,6 +152,7 @@ class Launcher:
         for spec, process in self.alive():
             try:
                 os.killpg(process.pid, signum)
+                self._sent[process.pid] = signum
             except ProcessLookupError:
                 pass
 
@@ -146,6 +164,9 @@ class Launcher:
 
     def shutdown(self):
         """SIGINT every node, then SIGTERM, then SIGKILL; return when all are reaped."""
+        if not self._stopping:
+            self._stopping = True
+            self._ended_early = {p.pid for _, p in self.processes if p.poll() is not None}
         for signum, wait_s in ((signal.SIGINT, self.grace_s), (signal.SIGTERM, self.grace_s),
                                (signal.SIGKILL, self.grace_s)):
             if not self.alive():
@@ -158,6 +179,46 @@ class Launcher:
         for spec, process in self.processes:
             process.wait()
             self._say(f'{spec.label} exited with {process.returncode}')
+        failed = self.failures()
+        if failed:
+            self._say('failed: ' + '; '.join(f'{label} {why}' for label, why in failed))
+
+    def failures(self):
+        """
+        Return ``[(label, why)]`` of the nodes that failed, in start order.
+
+        A node fails when it exited with a non-zero status, died by a signal it was not
+        sent to stop it (before the launcher began stopping the graph, e.g. SIGSEGV or
+        the OOM killer's SIGKILL), or needed SIGKILL. Nodes still running are not judged.
+        """
+        out = []
+        for spec, process in self.processes:
+            code = process.poll()
+            if code is None or code == 0:
+                continue
+            if code > 0:
+                out.append((spec.label, f'exited with status {code}'))
+                continue
+            name = _signal_name(-code)
+            if process.pid in self._ended_early or self._sent.get(process.pid) != -code:
+                out.append((spec.label, f'died by {name}'))
+            elif -code == signal.SIGKILL:
+                out.append((spec.label, 'was killed with SIGKILL: it ignored SIGINT and '
+                                        'SIGTERM'))
+        return out
+
+    def exit_code(self):
+        """
+        Return 0 if no node failed, else the first failed node's code.
+
+        A status for an exit, 128 + the signal's number for a death by a signal (as a
+        shell reports it).
+        """
+        for spec, process in self.processes:
+            if spec.label in dict(self.failures()):
+                code = process.returncode
+                return code if code > 0 else 128 - code
+        return 0
 
     def wait(self):
         """Block until every node has exited or SIGINT/SIGTERM arrives; then shut down."""
@@ -177,7 +238,7 @@ class Launcher:
             self.shutdown()
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
-        return max((p.returncode for _, p in self.processes if p.returncode > 0), default=0)
+        return self.exit_code()
 
     def __enter__(self):
         return self.start()
@@ -187,7 +248,11 @@ class Launcher:
 
 
 def launch(specs, env=None, grace_s=5.0):
-    """Start ``specs``, wait for Ctrl-C/SIGTERM or for all to exit, stop; return the exit code."""
+    """
+    Start ``specs``, wait for Ctrl-C/SIGTERM or for all to exit, stop; return the exit code.
+
+    :return: 0, or non-zero when a node failed (see :meth:`Launcher.failures`).
+    """
     return Launcher(specs, env=env, grace_s=grace_s).start().wait()
 
 

@@ -14,6 +14,7 @@
 
 """The launcher stops its whole graph on SIGTERM, Ctrl-C, or its own death: no orphans."""
 
+import os
 import re
 import signal
 import subprocess
@@ -34,30 +35,37 @@ specs = [NodeSpec('example_node', name='a', namespace='/as', parameters={'count'
          NodeSpec('example_node', name='b', namespace='/dsm', parameters={'count': 10**9})]
 if 'stubborn' in sys.argv:
     specs.append(NodeSpec('stubborn_node'))
+for how in ('segv', 'exit'):
+    if how in sys.argv:
+        specs.append(NodeSpec('crashing_node', parameters={'how': how}))
 sys.exit(launch(specs, grace_s=1.0))
 """
 
 
+def running(pid):
+    """Return whether ``pid`` exists now and is not a zombie."""
+    try:
+        with open(f'/proc/{pid}/stat') as stat:
+            return stat.read().rsplit(')', 1)[1].split()[0] != 'Z'
+    except FileNotFoundError:
+        return False
+
+
 def gone(pid, wait_s=10.0):
-    """Return whether ``pid`` no longer exists (zombies count as alive), waiting a bit."""
+    """Return whether ``pid`` is gone (zombies count as alive), waiting up to ``wait_s``."""
     end = time.monotonic() + wait_s
-    while time.monotonic() < end:
-        try:
-            with open(f'/proc/{pid}/stat') as stat:
-                if stat.read().rsplit(')', 1)[1].split()[0] == 'Z':
-                    time.sleep(0.05)
-                    continue
-        except FileNotFoundError:
-            return True
+    while running(pid):
+        if time.monotonic() >= end:
+            return False
         time.sleep(0.05)
-    return False
+    return True
 
 
 def start_graph(*flags):
     """Start the launcher; return it and the pids of its nodes and grandchildren."""
     launcher = subprocess.Popen([sys.executable, '-c', GRAPH, *flags], env=child_env(),
                                 stderr=subprocess.PIPE, text=True)
-    expected_nodes = 3 if 'stubborn' in flags else 2
+    expected_nodes = 2 + sum(f in flags for f in ('stubborn', 'segv', 'exit'))
     node_pids, grandchild_pids, spinning = [], [], 0
     lines = []
     while len(node_pids) < expected_nodes or spinning < 2 or (
@@ -68,6 +76,7 @@ def start_graph(*flags):
         node_pids += [int(p) for p in re.findall(r'started .* \(pid (\d+)\)', line)]
         grandchild_pids += [int(p) for p in re.findall(r'grandchild pid (\d+)', line)]
         spinning += line.count('ticking')
+    launcher.early_lines = lines
     return launcher, node_pids, grandchild_pids
 
 
@@ -94,6 +103,45 @@ def test_a_node_that_ignores_signals_is_killed_with_its_children_after_the_grace
     _, err = launcher.communicate(timeout=60)
     assert 'SIGTERM' in err and 'SIGKILL' in err, err
     assert all(gone(pid) for pid in nodes + grandchildren)
+    # It did not stop when asked: the launch failed, and says which node.
+    assert launcher.returncode == 128 + signal.SIGKILL, err
+    assert re.search(r'failed: stubborn_node was killed with SIGKILL', err), err
+
+
+def wait_for_line(launcher, pattern):
+    """Read the launcher's stderr until a line matches ``pattern``; return all it wrote."""
+    lines = list(launcher.early_lines)
+    while not any(re.search(pattern, line) for line in lines):
+        line = launcher.stderr.readline()
+        assert line, 'launcher ended early:\n' + ''.join(lines)
+        lines.append(line)
+    return ''.join(lines)
+
+
+@pytest.mark.parametrize('how, code, why', [
+    ('segv', 128 + signal.SIGSEGV, 'died by SIGSEGV'),
+    ('exit', 3, 'exited with status 3')])
+def test_a_node_that_crashes_or_fails_makes_the_launch_fail_naming_it(how, code, why):
+    # On main a node killed by a signal gave exit code 0: a crash looked like success.
+    launcher, _, _ = start_graph(how)
+    seen = wait_for_line(launcher, r'crashing_node exited with')
+    launcher.send_signal(signal.SIGTERM)
+    _, err = launcher.communicate(timeout=60)
+    err = seen + err
+    assert launcher.returncode == code, err
+    assert f'failed: crashing_node {why}' in err, err
+    # The nodes that stopped when asked are not blamed.
+    assert 'as/a ' not in err.split('failed:')[1], err
+
+
+def test_a_node_killed_from_outside_makes_the_launch_fail_naming_it():
+    launcher, nodes, _ = start_graph()
+    os.kill(nodes[1], signal.SIGKILL)   # as the OOM killer would
+    wait_for_line(launcher, r'dsm/b exited with -9')
+    launcher.send_signal(signal.SIGTERM)
+    _, err = launcher.communicate(timeout=60)
+    assert launcher.returncode == 128 + signal.SIGKILL, err
+    assert 'failed: dsm/b died by SIGKILL' in err, err
 
 
 def test_nodes_die_with_a_killed_launcher():
@@ -109,9 +157,31 @@ def test_leaving_the_with_block_reaps_the_whole_graph(tmp_path):
     with open(tmp_path / 'launcher.log', 'w') as log:
         with Launcher(specs, env=env, grace_s=1.0, log=log) as graph:
             pids = graph.pids()
-            assert all(not gone(pid, wait_s=0.0) for pid in pids)
+            # On main this asserted `not gone(pid, wait_s=0.0)`, true of any pid.
+            assert all(running(pid) for pid in pids)
     assert all(p.returncode is not None for _, p in graph.processes)
     assert all(gone(pid) for pid in pids)
+
+
+def test_run_graph_reports_a_crashed_node_even_when_the_watched_node_ended_well(tmp_path):
+    from katana_sm.graphs import run_graph
+
+    specs = [NodeSpec('crashing_node', parameters={'how': 'segv'}),
+             NodeSpec('example_node', name='w', parameters={'count': 150})]
+    env = {'PYTHONPATH': child_env()['PYTHONPATH']}
+    with open(tmp_path / 'launcher.log', 'w') as log:
+        code = run_graph(specs, env=env, until='example_node', timeout_s=120, log=log)
+    text = (tmp_path / 'launcher.log').read_text()
+    assert 'w exited with 0' in text, text
+    assert code == 128 + signal.SIGSEGV and 'failed: crashing_node died by SIGSEGV' in text
+
+
+def test_the_liveness_check_tells_a_live_process_from_a_dead_one():
+    child = subprocess.Popen(['sleep', '30'])
+    assert running(child.pid) and not gone(child.pid, wait_s=0.0)
+    child.kill()
+    child.wait()
+    assert not running(child.pid) and gone(child.pid, wait_s=0.0)
 
 
 def test_node_specs_become_ros_args():
