@@ -24,6 +24,8 @@ its domain with an offset of its own, so that they can share one pytest session.
 import ctypes
 import os
 import re
+import resource
+import shutil
 import signal
 import subprocess
 import time
@@ -51,6 +53,38 @@ def _die_with_parent():
         pass
 
 
+def _cap_sys_nice():
+    """Return whether this process holds CAP_SYS_NICE (bit 23 of its effective set)."""
+    with open('/proc/self/status') as status:
+        for line in status:
+            if line.startswith('CapEff:'):
+                return bool(int(line.split()[1], 16) >> 23 & 1)
+    return False
+
+
+def unprivileged_prefix():
+    """
+    Return the command prefix that runs a child without real-time privilege.
+
+    With ``CAP_SYS_NICE`` (e.g. as root) that is ``setpriv`` dropping it; without it,
+    nothing (:func:`no_rtprio` then takes the ``rtprio`` limit away as well).
+
+    :raises RuntimeError: when the privilege is held and ``setpriv`` is not installed.
+    """
+    if not _cap_sys_nice():
+        return []
+    setpriv = shutil.which('setpriv')
+    if setpriv is None:
+        raise RuntimeError('CAP_SYS_NICE is held and setpriv (util-linux) is not installed '
+                           'to drop it')
+    return [setpriv, '--bounding-set=-sys_nice', '--inh-caps=-sys_nice']
+
+
+def no_rtprio():
+    """In the child, before exec: no ``rtprio`` limit, so SCHED_FIFO needs the capability."""
+    resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0))
+
+
 class NodeProcess:
     """
     One node as a child process in its own group, its stdout and stderr in a log file.
@@ -58,17 +92,26 @@ class NodeProcess:
     :param spec: a :class:`katana_sm.ros.launcher.NodeSpec`.
     :param log_path: where its output goes.
     :param domain_id: the suite's ``ROS_DOMAIN_ID``.
+    :param unprivileged: run it without real-time privilege (:func:`unprivileged_prefix`).
+    :param env: extra environment variables.
     """
 
-    def __init__(self, spec, log_path, domain_id):
+    def __init__(self, spec, log_path, domain_id, unprivileged=False, env=None):
         self.spec = spec
         self.log_path = str(log_path)
         self._log = open(self.log_path, 'wb')
+        prefix = unprivileged_prefix() if unprivileged else []
+
+        def prepare():
+            _die_with_parent()
+            if unprivileged:
+                no_rtprio()
         # In the log's directory: a node that writes a relative path writes it there.
-        self.process = subprocess.Popen(spec.command(), env=node_env(domain_id),
+        self.process = subprocess.Popen(prefix + spec.command(),
+                                        env=node_env(domain_id, **(env or {})),
                                         cwd=os.path.dirname(os.path.abspath(self.log_path)),
                                         stdout=self._log, stderr=subprocess.STDOUT,
-                                        process_group=0, preexec_fn=_die_with_parent)
+                                        process_group=0, preexec_fn=prepare)
 
     @property
     def pid(self):

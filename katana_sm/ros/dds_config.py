@@ -32,7 +32,10 @@ Environment:
 """
 
 import contextlib
+import errno
+import fcntl
 import os
+import tempfile
 
 DOMAIN_ID_ENV = 'ROS_DOMAIN_ID'
 RANGE_ENV = 'KATANA_SM_DDS_RANGE'
@@ -40,6 +43,11 @@ RANGE_ENV = 'KATANA_SM_DDS_RANGE'
 MAX_DOMAIN_ID = 232
 #: As rmw_cyclonedds on Jazzy: how many participants per host unicast discovery probes.
 MAX_AUTO_PARTICIPANT_INDEX = 32
+#: The domain ids :func:`private_domain_id` hands out: clear of the default 0 and of the
+#: small ids people pick by hand.
+PRIVATE_DOMAIN_IDS = range(100, MAX_DOMAIN_ID + 1)
+#: Where the reservations of private domain ids are kept (one lock file per id).
+DOMAIN_LOCK_DIR_ENV = 'KATANA_SM_DOMAIN_LOCK_DIR'
 
 LOCALHOST_XML = (
     '<CycloneDDS xmlns="https://cdds.io/config"><Domain Id="any">'
@@ -101,16 +109,70 @@ def config_xml(environ=None):
     return environ.get('CYCLONEDDS_URI') or None
 
 
-def private_domain_id(offset=0, pid=None):
-    """
-    Return a domain id of this process's own, for a test run, a benchmark or the demo.
+#: This process's reservations: offset -> (domain id, open lock file).
+_reserved = {}
 
-    It is derived from the pid in 100..232, clear of the default 0 and of the small ids
-    people pick by hand; distinct ``offset`` values keep different suites of one run
-    apart.
+
+def domain_lock_dir(environ=None):
+    """Return the directory of the domain id reservations (``KATANA_SM_DOMAIN_LOCK_DIR``)."""
+    environ = os.environ if environ is None else environ
+    return environ.get(DOMAIN_LOCK_DIR_ENV) or os.path.join(tempfile.gettempdir(),
+                                                            'katana_sm-domain-ids')
+
+
+def _try_reserve(directory, domain):
+    """Return the open, exclusively locked reservation file of ``domain``, or None if taken."""
+    # Read-only: a lock file another user created stays usable to everyone.
+    fd = os.open(os.path.join(directory, f'{domain}.lock'), os.O_RDONLY | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as err:
+        os.close(fd)
+        if err.errno in (errno.EWOULDBLOCK, errno.EACCES):
+            return None
+        raise
+    return fd
+
+
+def private_domain_id(offset=0):
     """
-    pid = os.getpid() if pid is None else pid
-    return 100 + (pid + offset) % (MAX_DOMAIN_ID - 100 + 1)
+    Return a domain id no other run on this machine holds, for a test run, a bench or the demo.
+
+    The id (in :data:`PRIVATE_DOMAIN_IDS`) is reserved for as long as this process lives,
+    with an exclusive ``flock`` on ``<id>.lock`` in :func:`domain_lock_dir`: two processes
+    can never hold the same id, whatever their pids, and the kernel releases the lock
+    when the holder exits, even by SIGKILL, so no reservation outlives its run. The same
+    ``offset`` in one process gives the same id; distinct offsets give distinct ids
+    (different suites of one pytest session). Child processes get the id through
+    ``ROS_DOMAIN_ID`` and need no reservation of their own: the parent outlives them.
+
+    :param offset: which of this process's reservations (also where the search starts,
+        so that runs started together try different ids first).
+    :raises DdsConfigError: when every private id is held, or the directory is unusable.
+    """
+    if offset in _reserved:
+        return _reserved[offset][0]
+    directory = domain_lock_dir()
+    try:
+        os.makedirs(directory, exist_ok=True)
+        if os.stat(directory).st_uid == os.geteuid():
+            os.chmod(directory, 0o1777)  # shared by every user's runs, like /tmp
+    except OSError as err:
+        raise DdsConfigError(f'cannot use {directory} for domain id reservations ({err}); '
+                             f'set {DOMAIN_LOCK_DIR_ENV} to a writable directory') from None
+    ids = list(PRIVATE_DOMAIN_IDS)
+    start = (os.getpid() + offset) % len(ids)
+    for domain in ids[start:] + ids[:start]:
+        try:
+            fd = _try_reserve(directory, domain)
+        except OSError as err:
+            raise DdsConfigError(f'cannot reserve domain id {domain} in {directory}: '
+                                 f'{err}') from None
+        if fd is not None:
+            _reserved[offset] = (domain, fd)
+            return domain
+    raise DdsConfigError(f'every private domain id ({ids[0]}-{ids[-1]}) is held by a '
+                         f'running process (reservations in {directory})')
 
 
 @contextlib.contextmanager

@@ -38,16 +38,17 @@ def start_node(tmp_path):
     """
     Return a function that starts a node process.
 
-    ``start_node(module, **kwargs)`` (keywords of ``node_spec``) returns a
-    :class:`NodeProcess`; every node started is stopped (SIGINT, then SIGKILL) when the
-    test ends.
+    ``start_node(module, **kwargs)`` (keywords of ``node_spec``, and ``unprivileged``
+    and ``env`` of :class:`NodeProcess`) returns a :class:`NodeProcess`; every node
+    started is stopped (SIGINT, then SIGKILL) when the test ends.
     """
     started = []
 
-    def start(module, **kwargs):
+    def start(module, unprivileged=False, env=None, **kwargs):
         label = module.rpartition('.')[2]
         log = tmp_path / f'{label}-{len(started)}.log'
-        node = NodeProcess(node_spec(module, **kwargs), log)
+        node = NodeProcess(node_spec(module, **kwargs), log, unprivileged=unprivileged,
+                           env=env)
         started.append(node)
         return node
 

@@ -31,19 +31,28 @@ def _allowed():
 
 
 def test_a_controller_with_thread_priority_runs_under_sched_fifo(start_node):
+    if not _allowed():
+        pytest.skip('SCHED_FIFO is not allowed to this process (no CAP_SYS_NICE, no rtprio '
+                    'limit), so the privileged path cannot run here')
     ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
                       parameters={'thread_priority': 20})
-    if _allowed():
-        assert ctrl.wait_log(r'SCHED_FIFO priority 20'), ctrl.log()
-        tasks = os.listdir(f'/proc/{ctrl.pid}/task')
-        assert len(tasks) > 1  # the middleware's threads too
-        for tid in tasks:
-            assert os.sched_getscheduler(int(tid)) == os.SCHED_FIFO, tid
-            assert os.sched_getparam(int(tid)).sched_priority == 20
-    else:
-        assert ctrl.wait_log(r'could not set SCHED_FIFO priority 20 .*CAP_SYS_NICE'), \
-            ctrl.log()
-        assert os.sched_getscheduler(ctrl.pid) == os.SCHED_OTHER
+    assert ctrl.wait_log(r'SCHED_FIFO priority 20'), ctrl.log()
+    tasks = os.listdir(f'/proc/{ctrl.pid}/task')
+    assert len(tasks) > 1  # the middleware's threads too
+    for tid in tasks:
+        assert os.sched_getscheduler(int(tid)) == os.SCHED_FIFO, tid
+        assert os.sched_getparam(int(tid)).sched_priority == 20
+    assert ctrl.alive()
+
+
+def test_without_the_privilege_a_controller_warns_and_runs_with_normal_scheduling(start_node):
+    try:
+        ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                          parameters={'thread_priority': 20}, unprivileged=True)
+    except RuntimeError as err:
+        pytest.skip(f'cannot take the real-time privilege away here: {err}')
+    assert ctrl.wait_log(r'could not set SCHED_FIFO priority 20 .*CAP_SYS_NICE'), ctrl.log()
+    assert os.sched_getscheduler(ctrl.pid) == os.SCHED_OTHER
     assert ctrl.alive()
 
 

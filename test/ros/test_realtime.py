@@ -19,6 +19,7 @@ import subprocess
 import sys
 
 from katana_sm.ros.realtime import set_thread_priority
+from node_harness import no_rtprio, unprivileged_prefix
 import pytest
 
 
@@ -28,9 +29,8 @@ def test_a_priority_out_of_range_is_refused_naming_the_parameter(priority):
         set_thread_priority(priority)
 
 
-def test_every_thread_gets_the_priority_and_zero_restores_the_normal_policy():
-    # In a child process with an extra thread, so that this one is not touched.
-    code = """
+#: In a child process with an extra thread, so that this one is not touched.
+CHILD = """
 import os, sys, threading
 from katana_sm.ros.realtime import set_thread_priority
 stop = threading.Event()
@@ -45,7 +45,6 @@ tids = [int(t) for t in os.listdir('/proc/self/task')]
 assert len(tids) >= 2
 assert all(os.sched_getscheduler(t) == os.SCHED_FIFO for t in tids)
 assert all(os.sched_getparam(t).sched_priority == 7 for t in tids)
-# A thread started now inherits it.
 later = threading.Thread(target=lambda: print('later', os.sched_getscheduler(0)))
 later.start()
 later.join()
@@ -53,10 +52,24 @@ assert set_thread_priority(0) is None
 assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
 stop.set()
 """
-    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+
+
+def test_every_thread_gets_the_priority_and_zero_restores_the_normal_policy():
+    result = subprocess.run([sys.executable, '-c', CHILD], capture_output=True, text=True)
     if result.returncode == 3:
-        # No privilege here: the refusal must say what is missing.
-        assert 'CAP_SYS_NICE' in result.stdout
-        return
+        pytest.skip('SCHED_FIFO is not allowed to this process, so the privileged path '
+                    f'cannot run here: {result.stdout.strip()}')
     assert result.returncode == 0, result.stderr
     assert f'later {os.SCHED_FIFO}' in result.stdout
+
+
+def test_without_the_privilege_the_priority_is_refused_saying_what_is_missing():
+    try:
+        prefix = unprivileged_prefix()
+    except RuntimeError as err:
+        pytest.skip(f'cannot take the real-time privilege away here: {err}')
+    result = subprocess.run(prefix + [sys.executable, '-c', CHILD], capture_output=True,
+                            text=True, preexec_fn=no_rtprio)
+    assert result.returncode == 3, (result.stdout, result.stderr)
+    assert 'could not set SCHED_FIFO priority 7' in result.stdout
+    assert 'CAP_SYS_NICE' in result.stdout
