@@ -72,3 +72,13 @@ def test_assignments_need_an_equals_sign():
 def test_tuples_parse_from_comma_lists():
     cfg = override(ToyExperimentConfig(), {'sweep.thresholds': '0.1, 0.2'})
     assert cfg.sweep.thresholds == (0.1, 0.2)
+
+
+def test_config_differences_names_every_differing_key_with_both_values():
+    from katana_sm.core.config import config_differences
+    from katana_sm.core.dsm import DSMConfig
+
+    assert config_differences(DSMConfig(), DSMConfig()) == []
+    declared, stored = DSMConfig(vigilance=0.003), DSMConfig(vigilance=0.05, lms_rate=0.2)
+    assert config_differences(declared, stored, 'dsm.') == [
+        ('dsm.vigilance', 0.003, 0.05), ('dsm.lms_rate', 0.1, 0.2)]

@@ -190,14 +190,35 @@ def parse_assignments(pairs):
 
 def as_dict(config):
     """Return ``config`` as plain nested dicts (tuples become lists), for JSON."""
-    def convert(value):
-        if isinstance(value, tuple):
-            return [convert(v) for v in value]
-        return value
     return {_public(f.name): (as_dict(getattr(config, f.name))
                               if dataclasses.is_dataclass(getattr(config, f.name))
-                              else convert(getattr(config, f.name)))
+                              else as_dict_value(getattr(config, f.name)))
             for f in dataclasses.fields(config)}
+
+
+def config_differences(declared, stored, prefix=''):
+    """
+    Return where two configurations of one dataclass differ.
+
+    :param prefix: put before every name, e.g. ``'dsm.'``.
+    :return: ``[(dotted name, declared value, stored value)]``, in declaration order.
+    """
+    out = []
+    for field in dataclasses.fields(declared):
+        mine, theirs = getattr(declared, field.name), getattr(stored, field.name)
+        name = prefix + _public(field.name)
+        if dataclasses.is_dataclass(mine):
+            out.extend(config_differences(mine, theirs, name + '.'))
+        elif as_dict_value(mine) != as_dict_value(theirs):
+            out.append((name, mine, theirs))
+    return out
+
+
+def as_dict_value(value):
+    """Return a field's value as :func:`as_dict` stores it (tuples become lists)."""
+    if isinstance(value, tuple):
+        return [as_dict_value(v) for v in value]
+    return value
 
 
 def flat_names(config, prefix=''):

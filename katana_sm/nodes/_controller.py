@@ -33,7 +33,14 @@ resumes when the arm comes back; in real time, cycles further apart than
 stream, so no law is learned across a gap in the inputs.
 
 The model's checkpoint (``checkpoint`` parameter) is loaded at start if the file
-exists, and saved every ``checkpoint_period_s`` and at shutdown, atomically.
+exists, and saved every ``checkpoint_period_s`` and at shutdown, atomically. A
+checkpoint whose model configuration (the ``as.*``, ``dsm.*`` or ``rl.*`` values, and
+the ``step`` of its sensorimotor space) differs from the declared one is refused at
+start, naming every differing key, unless ``checkpoint_overrides: true`` keeps the
+checkpoint's configuration (with a warning naming them). What was loaded and from
+where is logged. A controller that did not start (a bad parameter, a refused
+checkpoint) writes nothing, and one whose step raised does not save its model
+(the periodic save before the failure stays).
 ``thread_priority`` (1-99; 0, the default, leaves scheduling alone) runs the
 process under ``SCHED_FIFO``, as ros2_control's controller manager does, which
 keeps the latency's tail short on a loaded machine; without the privilege it
@@ -42,8 +49,8 @@ warns and carries on.
 
 import os
 
-from katana_sm.core.checkpoint import load_checkpoint, save_checkpoint
-from katana_sm.core.config import check_choice, check_range
+from katana_sm.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from katana_sm.core.config import as_dict, check_choice, check_range, config_differences
 from katana_sm.core.controller import ControllerConfig, ControllerCore
 from katana_sm.core.defaults import ArmConfig, MODEL_DEFAULTS
 from katana_sm.core.katana import JOINT_NAMES, katana_space
@@ -80,6 +87,7 @@ class ControllerNode(Node):
             'stream_gap_s': 0.0,
             'checkpoint': '',
             'checkpoint_period_s': 60.0,
+            'checkpoint_overrides': False,
             'metrics_period_s': 0.5,
             'thread_priority': 0,
             'velocity_controller': 'forward_velocity_controller',
@@ -102,16 +110,10 @@ class ControllerNode(Node):
         self._sync_ns = int(1e9 * p['sync_tolerance_s'])
         self.joint_names = list(JOINT_NAMES)
         space = katana_space(p['step'])
-        self.checkpoint = p['checkpoint']
+        self.checkpoint = os.path.abspath(p['checkpoint']) if p['checkpoint'] else ''
+        self._step_failed = False
         rng = np.random.default_rng(p['seed'])
-        if self.checkpoint and os.path.exists(self.checkpoint):
-            # A corrupt or foreign file stops the node here, naming the file.
-            model = load_checkpoint(self.checkpoint, expected_model=model_name,
-                                    **({'rng': rng} if model_name == 'RL' else {}))
-            self.logger.info(f'{model_name} restored from {self.checkpoint} '
-                             f'({model.n_neurons} neurons)')
-        else:
-            model = build_model(model_name, space, model_config, rng=rng)
+        model = self._load_or_build(model_name, group, model_config, space, rng)
         self.core = ControllerCore(model, self.control)
 
         self._theta = None      # (positions, stamp_ns, received_s)
@@ -153,6 +155,38 @@ class ControllerNode(Node):
                 self.logger.warning(why_not)
             else:
                 self.logger.info(f"SCHED_FIFO priority {p['thread_priority']}")
+
+    def _load_or_build(self, model_name, group, model_config, space, rng):
+        """Return the checkpoint's model if the file exists (and agrees), else a fresh one."""
+        path = self.checkpoint
+        if not path or not os.path.exists(path):
+            model = build_model(model_name, space, model_config, rng=rng)
+            where = (f'; it will be saved to {path}' if path else '; no checkpoint is kept')
+            self.logger.info(f'{model_name}: a fresh model, {group}.* = '
+                             f'{as_dict(model_config)}, step {space.step} rad{where}')
+            return model
+        # A corrupt or foreign file stops the node here, naming the file.
+        model = load_checkpoint(path, expected_model=model_name,
+                                **({'rng': rng} if model_name == 'RL' else {}))
+        differences = config_differences(model_config, model.config, group + '.')
+        if model.space.step != space.step:
+            differences.append(('step', space.step, model.space.step))
+        elif any(not np.array_equal(v, model.space.to_arrays()[k])
+                 for k, v in space.to_arrays().items()):
+            differences.append(('the sensorimotor space (joint limits, workspace box)',
+                                "this arm's", 'another'))
+        said = '; '.join(f'{key}: declared {mine!r}, checkpoint {theirs!r}'
+                         for key, mine, theirs in differences)
+        if differences and not self.params['checkpoint_overrides']:
+            raise CheckpointError(path, f'its model configuration differs from the declared '
+                                        f"one ({said}); declare the checkpoint's values, "
+                                        'or set checkpoint_overrides: true to keep them')
+        if differences:
+            self.logger.warning("checkpoint_overrides: keeping the checkpoint's "
+                                f'configuration over the declared one ({said})')
+        self.logger.info(f'{model_name} restored from {path} ({model.n_neurons} neurons), '
+                         f'{group}.* = {as_dict(model.config)}, step {model.space.step} rad')
+        return model
 
     # -- inputs ----------------------------------------------------------------------------
 
@@ -287,7 +321,8 @@ class ControllerNode(Node):
             'reach_steps': self.core.steps['reach'], 'cycles': self._cycles}))
 
     def save(self):
-        if self.checkpoint:
+        """Save the model to the checkpoint, if there is one and the node runs soundly."""
+        if self.checkpoint and self.started and not self._step_failed:
             save_checkpoint(self.checkpoint, self.core.model)
 
     def destroy_node(self):

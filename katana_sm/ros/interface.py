@@ -153,6 +153,9 @@ class Node:
                                                  self.impl.builtin_parameters)
         self.logger = Logger(self.impl.log)
         self._destroyed = False
+        #: True once :func:`run` has built the node and checked its parameters: a node
+        #: that did not start must not write anything (a checkpoint, results) on its way out.
+        self.started = False
 
     @property
     def name(self):
@@ -269,6 +272,7 @@ def run(node_class, args=None):
     try:
         node = node_class()
         node.check_parameters()
+        node.started = True
         backend.spin(node.impl)
     except (KeyboardInterrupt, backend.ExternalShutdownException):
         pass

@@ -94,3 +94,80 @@ def test_a_dsm_controller_given_a_bad_checkpoint_exits_at_start_naming_the_file(
     assert str(checkpoint) in log and reason in log, log
     # The refused file is left as it was (no save at shutdown over it).
     assert checkpoint.read_bytes() == before
+
+
+def saved_dsm(path, step=0.01, **config):
+    from katana_sm.core.dsm import DSMConfig
+
+    model = build_model('DSM', katana_space(step), DSMConfig(**dict({'vigilance': 0.003},
+                                                                    **config)))
+    save_checkpoint(path, model)
+    return path.read_bytes()
+
+
+def test_a_checkpoint_whose_model_configuration_differs_is_refused_naming_every_key(
+        start_node, tmp_path):
+    # On main the declared dsm.* values were dropped without a word.
+    checkpoint = tmp_path / 'dsm.npz'
+    before = saved_dsm(checkpoint, vigilance=0.05, lms_rate=0.2)
+    ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                      parameters={'checkpoint': str(checkpoint)})
+    assert ctrl.wait(timeout_s=60.0) == 1, ctrl.log()
+    log = ctrl.log()
+    assert str(checkpoint) in log and 'differs from the declared one' in log, log
+    assert 'dsm.vigilance: declared 0.003, checkpoint 0.05' in log, log
+    assert 'dsm.lms_rate: declared 0.1, checkpoint 0.2' in log, log
+    assert 'checkpoint_overrides' in log and 'Traceback' not in log, log
+    assert checkpoint.read_bytes() == before
+
+
+def test_a_checkpoint_of_another_step_is_refused_naming_it(start_node, tmp_path):
+    checkpoint = tmp_path / 'dsm.npz'
+    before = saved_dsm(checkpoint, step=0.02)
+    ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                      parameters={'checkpoint': str(checkpoint)})
+    assert ctrl.wait(timeout_s=60.0) == 1, ctrl.log()
+    assert 'step: declared 0.01, checkpoint 0.02' in ctrl.log(), ctrl.log()
+    assert checkpoint.read_bytes() == before
+
+
+def test_checkpoint_overrides_keeps_the_checkpoints_configuration_with_a_warning(
+        start_node, probe, tmp_path):
+    checkpoint = tmp_path / 'dsm.npz'
+    saved_dsm(checkpoint, vigilance=0.05)
+    metrics = probe.listen('diagnostic_msgs/msg/DiagnosticArray', '/arm/metrics')
+    ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                      parameters={'checkpoint': str(checkpoint), 'checkpoint_overrides': True,
+                                  'metrics_period_s': 0.2})
+    assert probe.spin_until(lambda: metrics, 30.0), ctrl.log()
+    log = ctrl.log()
+    assert re.search(r'WARN.*checkpoint_overrides: keeping the checkpoint.s configuration '
+                     r'.*dsm.vigilance: declared 0.003, checkpoint 0.05', log), log
+    # What was loaded, and from where, is said.
+    assert re.search(rf'DSM restored from {re.escape(str(checkpoint))} \(0 neurons\), '
+                     r"dsm.\* = \{.*'vigilance': 0.05", log), log
+    assert ctrl.alive()
+
+
+def test_a_controller_that_fails_to_start_writes_no_checkpoint(start_node, tmp_path):
+    # On main a start refused for an unknown key still saved a fresh checkpoint, which
+    # the corrected restart then loaded instead of its parameters.
+    checkpoint = tmp_path / 'dsm.npz'
+    ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                      parameters={'checkpoint': str(checkpoint), 'dsm.vigilence': 0.05})
+    assert ctrl.wait(timeout_s=60.0) == 1, ctrl.log()
+    assert "parameter 'dsm.vigilence'" in ctrl.log()
+    assert not checkpoint.exists()
+    assert os.listdir(tmp_path) == [p for p in os.listdir(tmp_path) if p.endswith('.log')]
+
+
+def test_a_fresh_controller_says_it_starts_a_new_model_and_where_it_will_save(
+        start_node, probe, tmp_path):
+    checkpoint = tmp_path / 'new' / 'dsm.npz'
+    metrics = probe.listen('diagnostic_msgs/msg/DiagnosticArray', '/arm/metrics')
+    ctrl = start_node('katana_sm.nodes.dsm_controller', namespace='/arm',
+                      parameters={'checkpoint': str(checkpoint), 'dsm.vigilance': 0.01,
+                                  'metrics_period_s': 0.2})
+    assert probe.spin_until(lambda: metrics, 30.0), ctrl.log()
+    assert re.search(r"DSM: a fresh model, dsm.\* = \{'vigilance': 0.01.*step 0.01 rad; it "
+                     rf'will be saved to {re.escape(str(checkpoint))}', ctrl.log()), ctrl.log()
