@@ -29,6 +29,13 @@ Whatever it is sent, joint positions stay within the joint limits and joint
 speeds within the speed limits; a non-finite command is refused. When no
 command has arrived within ``watchdog_s`` (for a trajectory: after its last
 point's time) the arm stops where it is.
+
+``forward_controller=True`` is the other kind of arm: a real one behind
+ros2_control's forward command controllers, which hold the last command, clamp
+nothing and have no watchdog. Then nothing is clamped (a joint goes past its
+limit if told to) and nothing stops the arm but a command; it is there to show
+what a controller guarantees by itself. :attr:`ArmDriver.beyond_limits` and
+:attr:`ArmDriver.speed_ratio` keep the worst of what it was made to do.
 """
 
 import numpy as np
@@ -47,9 +54,12 @@ class ArmDriver:
     :param speed_limits: maximum joint speeds (rad/s), shape ``(n,)``.
     :param watchdog_s: the arm stops when no command arrived for this long (s).
     :param initial: the starting posture (rad); the mid-range posture if None.
+    :param forward_controller: clamp nothing and keep no watchdog, as a real arm
+        behind ros2_control's forward command controllers.
     """
 
-    def __init__(self, joint_low, joint_high, speed_limits, watchdog_s=0.5, initial=None):
+    def __init__(self, joint_low, joint_high, speed_limits, watchdog_s=0.5, initial=None,
+                 forward_controller=False):
         self.low = np.asarray(joint_low, dtype=float)
         self.high = np.asarray(joint_high, dtype=float)
         self.speed_limits = np.asarray(speed_limits, dtype=float)
@@ -69,6 +79,11 @@ class ArmDriver:
         self._last_command_s = None
         #: True once the watchdog has stopped the arm (cleared by the next command).
         self.stopped_by_watchdog = False
+        self.forward_controller = bool(forward_controller)
+        #: The furthest any joint went past a limit (rad; only a forward controller can).
+        self.beyond_limits = 0.0
+        #: The largest joint speed over its speed limit it was made to move at.
+        self.speed_ratio = 0.0
 
     @property
     def n_joints(self):
@@ -91,12 +106,12 @@ class ArmDriver:
     def command_velocity(self, velocities, now_s):
         """Take joint velocities (rad/s); they are clamped to the speed limits."""
         velocities = self._check(velocities, 'velocity')
-        self._velocity_goal = np.clip(velocities, -self.speed_limits, self.speed_limits)
+        self._velocity_goal = self._clamp_speed(velocities)
         self._accept(now_s, 'velocity')
 
     def command_position(self, positions, now_s):
         """Take joint positions (rad); they are clamped to the joint limits."""
-        self._position_goal = np.clip(self._check(positions, 'position'), self.low, self.high)
+        self._position_goal = self._clamp_position(self._check(positions, 'position'))
         self._accept(now_s, 'position')
 
     def command_trajectory(self, times_s, positions, now_s):
@@ -111,10 +126,20 @@ class ArmDriver:
             raise CommandError(f'trajectory times must be finite, >= 0 and increasing: '
                                f'{times.tolist()}')
         points = np.asarray(positions, dtype=float).reshape(len(times), -1)
-        points = np.stack([np.clip(self._check(p, 'trajectory'), self.low, self.high)
+        points = np.stack([self._clamp_position(self._check(p, 'trajectory'))
                            for p in points])
         self._trajectory = (float(now_s), self.positions.copy(), times, points)
         self._accept(now_s, 'trajectory')
+
+    def _clamp_speed(self, velocities):
+        if self.forward_controller:
+            return velocities
+        return np.clip(velocities, -self.speed_limits, self.speed_limits)
+
+    def _clamp_position(self, positions):
+        if self.forward_controller:
+            return positions
+        return np.clip(positions, self.low, self.high)
 
     def _goal_velocity(self, now_s, dt):
         if self._mode == 'velocity':
@@ -142,13 +167,17 @@ class ArmDriver:
         if self._mode == 'trajectory':
             # a trajectory runs to its last point without further commands
             deadline = self._trajectory[0] + self._trajectory[2][-1]
-        if deadline is not None and now_s - deadline > self.watchdog_s:
+        if deadline is not None and now_s - deadline > self.watchdog_s and \
+                not self.forward_controller:
             if not self.stopped_by_watchdog:
                 self.stopped_by_watchdog = True
             self._mode = None
-        velocity = np.clip(self._goal_velocity(now_s, dt), -self.speed_limits,
-                           self.speed_limits)
-        new = np.clip(self.positions + velocity * dt, self.low, self.high)
+        velocity = self._clamp_speed(self._goal_velocity(now_s, dt))
+        new = self._clamp_position(self.positions + velocity * dt)
+        self.speed_ratio = max(self.speed_ratio,
+                               float(np.max(np.abs(velocity) / self.speed_limits)))
+        self.beyond_limits = max(self.beyond_limits, float(np.max(np.maximum(
+            new - self.high, self.low - new))))
         self.velocities = (new - self.positions) / dt
         self.positions = new
         return self.positions.copy()

@@ -32,6 +32,20 @@ resumes when the arm comes back; in real time, cycles further apart than
 ``stream_gap_s`` (default three control periods) break the model's sample
 stream, so no law is learned across a gap in the inputs.
 
+The controller is safe by itself, not only behind a safe arm (a real arm's
+ros2_control forward controllers hold the last command, clamp nothing and have
+no watchdog); see :mod:`katana_sm.core.controller`. It never commands a joint
+faster than ``controller.speed_limits`` (the Katana's 2.21/1.19/1.19/2.21 rad/s by
+default) nor past or further into a joint limit, and a ``step`` that
+``controller.rate_hz`` would send faster than a limit is refused at start, naming
+both. In real time, when no command could be sent for ``controller.input_timeout_s``
+(ten periods by default: 0.1 s at 100 Hz) because an input went stale, it sends
+the stop (zero velocity; on a position or trajectory interface, the current
+posture held), at most one period later, and names the stale input. It sends the
+stop too when it shuts down (SIGINT, SIGTERM, the end of a launch) and when its
+step raises, before the exception ends the node. A SIGKILLed controller can send
+nothing: that case is the arm's own watchdog's.
+
 The model's checkpoint (``checkpoint`` parameter) is loaded at start if the file
 exists, and saved every ``checkpoint_period_s`` and at shutdown, atomically. A
 checkpoint whose model configuration (the ``as.*``, ``dsm.*`` or ``rl.*`` values, and
@@ -51,7 +65,7 @@ import os
 
 from katana_sm.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from katana_sm.core.config import as_dict, check_choice, check_range, config_differences
-from katana_sm.core.controller import ControllerConfig, ControllerCore
+from katana_sm.core.controller import check_speed, ControllerConfig, ControllerCore
 from katana_sm.core.defaults import ArmConfig, MODEL_DEFAULTS
 from katana_sm.core.katana import JOINT_NAMES, katana_space
 from katana_sm.core.models import build_model
@@ -82,7 +96,6 @@ class ControllerNode(Node):
             'seed': 0,
             'step': ArmConfig().step,
             'mode': 'realtime',
-            'state_timeout_s': 0.5,
             'sync_tolerance_s': 0.1,
             'stream_gap_s': 0.0,
             'checkpoint': '',
@@ -96,7 +109,6 @@ class ControllerNode(Node):
         })
         check_choice('mode', p['mode'], ('lockstep', 'realtime'))
         check_range('step', p['step'], 0.0, 0.5, low_open=True)
-        check_range('state_timeout_s', p['state_timeout_s'], 0.0, 3600.0, low_open=True)
         check_range('sync_tolerance_s', p['sync_tolerance_s'], 0.0, 3600.0)
         check_range('stream_gap_s', p['stream_gap_s'], 0.0, 3600.0)
         check_range('checkpoint_period_s', p['checkpoint_period_s'], 0.0, 1e6, low_open=True)
@@ -109,19 +121,25 @@ class ControllerNode(Node):
         self._gap_ns = int(1e9 * (p['stream_gap_s'] or 3.0 / self.control.rate_hz))
         self._sync_ns = int(1e9 * p['sync_tolerance_s'])
         self.joint_names = list(JOINT_NAMES)
+        # Before anything is read or sent: a step the rate would send too fast is refused.
+        check_speed(p['step'], self.control, self.joint_names)
         space = katana_space(p['step'])
         self.checkpoint = os.path.abspath(p['checkpoint']) if p['checkpoint'] else ''
         self._step_failed = False
         rng = np.random.default_rng(p['seed'])
         model = self._load_or_build(model_name, group, model_config, space, rng)
-        self.core = ControllerCore(model, self.control)
+        self.core = ControllerCore(model, self.control, realtime=not self.lockstep,
+                                   joint_names=self.joint_names)
 
         self._theta = None      # (positions, stamp_ns, received_s)
-        self._hand = None       # (xyz, stamp_ns)
+        self._hand = None       # (xyz, stamp_ns, received_s)
         self._babble = None     # pending babbling command
         self._target = None     # (xyz, stamp_ns, fresh)
+        #: When each input last arrived (s, this node's clock), to name a stale one.
+        self._received = {}
         self._last_cycle_ns = None
         self._cycles = 0
+        self.stopped_because = ''
 
         iface = self.control.interface
         if iface == 'velocity':
@@ -146,6 +164,9 @@ class ControllerNode(Node):
                                  self.on_target)
         self.create_subscription('std_msgs/msg/String', '/experiment/phase', self.on_phase)
         self.create_timer(p['metrics_period_s'], self.publish_metrics)
+        if not self.lockstep:
+            # In lock-step the arm moves one period per command: nothing goes stale.
+            self.create_timer(self.control.period_s, self.watch_inputs)
         if self.checkpoint:
             self.create_timer(p['checkpoint_period_s'], self.save)
         if p['thread_priority']:
@@ -200,6 +221,7 @@ class ControllerNode(Node):
         except BadMessage as err:
             return self._drop('joint_states', err)
         self._theta = (theta, stamp_ns(msg.header), self.now_s())
+        self._received['joint_states'] = self._theta[2]
         self.try_cycle()
 
     def on_hand(self, msg):
@@ -207,6 +229,7 @@ class ControllerNode(Node):
             self._hand = (read_point(msg, 'hand_position'), stamp_ns(msg.header))
         except BadMessage as err:
             return self._drop('hand_position', err)
+        self._received['hand_position'] = self.now_s()
         self.try_cycle()
 
     def on_babble(self, msg):
@@ -214,6 +237,7 @@ class ControllerNode(Node):
             self._babble = read_array(msg, len(self.joint_names), 'babble_commands', -1.0, 1.0)
         except BadMessage as err:
             return self._drop('babble_commands', err)
+        self._received['babble_commands'] = self.now_s()
         self.try_cycle()
 
     def on_target(self, msg):
@@ -221,6 +245,7 @@ class ControllerNode(Node):
             self._target = (read_point(msg, 'target_position'), stamp_ns(msg.header), True)
         except BadMessage as err:
             return self._drop('target_position', err)
+        self._received['/target_position'] = self.now_s()
         self.try_cycle()
 
     def on_phase(self, msg):
@@ -244,7 +269,7 @@ class ControllerNode(Node):
         if self._theta is None or self._hand is None:
             return None
         theta, stamp, received_s = self._theta
-        if self.now_s() - received_s > self.params['state_timeout_s'] and not self.lockstep:
+        if self.now_s() - received_s > self.control.timeout_s and not self.lockstep:
             self.logger.warning('no fresh joint_states: waiting for the arm',
                                 throttle_duration_sec=5.0)
             return None
@@ -260,6 +285,17 @@ class ControllerNode(Node):
         return theta, hand, stamp
 
     def try_cycle(self):
+        """Run a cycle if its inputs are there; an exception in it stops the arm first."""
+        try:
+            self._cycle()
+        except Exception as err:
+            self._step_failed = True
+            self.logger.error(f'the control step raised {type(err).__name__}: {err}; '
+                              'stopping the arm')
+            self.stop_arm('the control step raised')
+            raise
+
+    def _cycle(self):
         phase = self.core.phase
         if phase is None:
             return
@@ -288,27 +324,69 @@ class ControllerNode(Node):
             self._babble = None
         self._last_cycle_ns = stamp
         self._cycles += 1
-        self.publish_command(theta, command)
+        self.publish_command(theta, command, stamp)
 
-    def publish_command(self, theta, command):
+    def publish_command(self, theta, command, stamp):
+        """Send ``command`` (joint steps) from posture ``theta``, guarded, on the interface."""
         iface = self.control.interface
+        now = self.now_s()
         if iface == 'velocity':
-            self.command_pub.publish(make_float_array(self, self.core.to_velocity(command)))
+            # In real time the arm has run on under the last command since ``theta``.
+            age = 0.0 if self.lockstep else min(now - stamp * 1e-9, self.control.timeout_s)
+            self.command_pub.publish(make_float_array(
+                self, self.core.to_velocity(theta, command, age)))
         elif iface == 'position':
             self.command_pub.publish(make_float_array(self,
                                                       self.core.to_position(theta, command)))
         else:
-            traj_cls = self.message_type('trajectory_msgs/msg/JointTrajectory')
-            point_cls = self.message_type('trajectory_msgs/msg/JointTrajectoryPoint')
-            duration_cls = self.message_type('builtin_interfaces/msg/Duration')
-            horizon = self.control.trajectory_horizon_s
-            steps = max(1.0, horizon * self.control.rate_hz)
-            goal = self.core.to_position(theta, np.asarray(command) * steps)
-            point = point_cls(positions=goal.tolist(), velocities=[], accelerations=[],
-                              effort=[], time_from_start=duration_cls(
-                                  sec=int(horizon), nanosec=int((horizon % 1.0) * 1e9)))
-            self.command_pub.publish(traj_cls(joint_names=list(self.joint_names),
-                                              points=[point]))
+            self._publish_trajectory(*self.core.to_trajectory(theta, command))
+        self.core.sent(now)
+        self.stopped_because = ''
+
+    def _publish_trajectory(self, goal, horizon):
+        traj_cls = self.message_type('trajectory_msgs/msg/JointTrajectory')
+        point_cls = self.message_type('trajectory_msgs/msg/JointTrajectoryPoint')
+        duration_cls = self.message_type('builtin_interfaces/msg/Duration')
+        point = point_cls(positions=[float(v) for v in goal], velocities=[], accelerations=[],
+                          effort=[], time_from_start=duration_cls(
+                              sec=int(horizon), nanosec=int((horizon % 1.0) * 1e9)))
+        self.command_pub.publish(traj_cls(joint_names=list(self.joint_names), points=[point]))
+
+    # -- stopping ----------------------------------------------------------------------------
+
+    def stop_arm(self, why):
+        """
+        Command the arm to stop (zero velocity, or hold the posture), if this node moved it.
+
+        :return: whether a stop was sent.
+        """
+        if not self.core.has_sent:
+            return False
+        theta = self._theta[0] if self._theta is not None else None
+        stop = self.core.stop(theta)
+        if stop is None:
+            return False
+        if self.control.interface == 'trajectory':
+            self._publish_trajectory(stop, self.control.trajectory_horizon_s)
+        else:
+            self.command_pub.publish(make_float_array(self, stop))
+        self.core.sent(self.now_s(), stop=True)
+        self.stopped_because = why
+        return True
+
+    def watch_inputs(self):
+        """Stop the arm when no command could be sent for the input timeout (real time)."""
+        now = self.now_s()
+        if not self.core.stop_due(now):
+            return
+        needed = ('joint_states', 'hand_position',
+                  '/target_position' if self.core.phase == 'reach' else 'babble_commands')
+        ages = ', '.join(f'{name} {now - self._received[name]:.3f} s ago'
+                         if name in self._received else f'no {name} yet' for name in needed)
+        why = (f'no command for {self.control.timeout_s:g} s (controller.input_timeout_s): '
+               f'stale inputs (last {ages})')
+        self.stop_arm(why)
+        self.logger.warning(f'stopped the arm: {why}', throttle_duration_sec=5.0)
 
     # -- reporting and checkpoints ---------------------------------------------------------
 
@@ -318,7 +396,8 @@ class ControllerNode(Node):
         self.metrics_pub.publish(make_diagnostics(self, ns, model.name, {
             'neurons': model.n_neurons, 'phase': self.core.phase,
             'babble_steps': self.core.steps['babble'] + self.core.steps['tool'],
-            'reach_steps': self.core.steps['reach'], 'cycles': self._cycles}))
+            'reach_steps': self.core.steps['reach'], 'cycles': self._cycles,
+            'stopped': self.stopped_because}))
 
     def save(self):
         """Save the model to the checkpoint, if there is one and the node runs soundly."""
@@ -326,7 +405,14 @@ class ControllerNode(Node):
             save_checkpoint(self.checkpoint, self.core.model)
 
     def destroy_node(self):
+        """Stop the arm, save the model, release the node (what every way out goes through)."""
         try:
-            self.save()
+            if not self._destroyed:
+                try:
+                    if self.stop_arm('shutting down'):
+                        self.logger.info('shutting down: the arm was commanded to stop')
+                except Exception as err:  # the middleware may be going: say so, go on
+                    self.logger.error(f'could not command the arm to stop at shutdown: {err}')
+                self.save()
         finally:
             super().destroy_node()

@@ -47,6 +47,13 @@ see (the hand hides its marker): ``lockstep_stall_s`` > 0 then lets the arm go
 on for one period, under its last command, when nothing came that long after
 a new state; 0 (the default) waits for ever.
 
+``emulate: forward_controller`` makes it behave as a real arm behind ros2_control's
+forward command controllers instead: it holds the last command, clamps nothing (a
+joint goes past its limit, or faster than its speed limit, if told to) and has no
+watchdog. It shows what a controller guarantees by itself; its diagnostics report
+how far a joint was ever taken past a limit (``beyond_limits_rad``) and the largest
+speed over the limit it was made to move at (``speed_ratio``).
+
 It follows ``/experiment/phase``: entering ``reach`` puts the arm at the
 evaluation start posture (and leaving it puts the arm back where babbling left
 it, as the harness does); the first ``tool`` attaches the tool. Every phase
@@ -76,6 +83,7 @@ class ArmSim(Node):
         super().__init__('arm_sim')
         p = self.declare_parameters({
             'backend': 'kinematic',
+            'emulate': 'none',
             'mode': 'realtime',
             'rate_hz': 100.0,
             'watchdog_s': 0.5,
@@ -107,7 +115,8 @@ class ArmSim(Node):
         initial = self._posture(p['initial_positions'], 'initial_positions')
         self.eval_start = self._posture(p['eval_start_positions'], 'eval_start_positions')
         self.driver = ArmDriver(self.body.space.joint_low, self.body.space.joint_high,
-                                SPEED_LIMITS_RAD_S, p['watchdog_s'], initial)
+                                SPEED_LIMITS_RAD_S, p['watchdog_s'], initial,
+                                forward_controller=p['emulate'] == 'forward_controller')
         self.dt = 1.0 / p['rate_hz']
         self.arm = self._make_arm(p)
         self.lockstep = p['mode'] == 'lockstep'
@@ -157,6 +166,10 @@ class ArmSim(Node):
 
     def _validate(self, p):
         check_choice('backend', p['backend'], ('kinematic', 'pybullet'))
+        check_choice('emulate', p['emulate'], ('none', 'forward_controller'))
+        if p['emulate'] != 'none' and p['backend'] != 'kinematic':
+            raise ConfigError('emulate', 'the forward controller emulation runs on the '
+                              'kinematic backend (the physics world has joint limits)')
         check_choice('mode', p['mode'], ('lockstep', 'realtime'))
         check_range('rate_hz', p['rate_hz'], 0.0, 10_000.0, low_open=True)
         check_range('watchdog_s', p['watchdog_s'], 0.0, 3600.0, low_open=True)
@@ -348,7 +361,10 @@ class ArmSim(Node):
             self, self._now_ns(), 'arm_sim',
             {'stopped_by_watchdog': self.driver.stopped_by_watchdog, 'tool': self._tool_on,
              'mode': self.params['mode'], 'phase': self.phase,
-             'backend': self.params['backend'], 'frames': self.frames},
+             'backend': self.params['backend'], 'frames': self.frames,
+             'emulate': self.params['emulate'],
+             'beyond_limits_rad': self.driver.beyond_limits,
+             'speed_ratio': self.driver.speed_ratio},
             level=1 if self.driver.stopped_by_watchdog else 0,
             message='stopped: no command within the watchdog time'
             if self.driver.stopped_by_watchdog else 'ok'))

@@ -28,6 +28,11 @@ the previous command. In ``mode: realtime`` a command goes out every
 
 The generator is seeded like the lock-step harness's (the first of five streams
 spawned from ``seed``), so the graph babbles exactly as the harness does.
+
+In real time a controller keeps a joint a little short of its limit (it allows for
+the arm holding a command longer than planned), so the babbling takes a joint
+within half a step of a limit to be at it: it pushes its ``dwell`` steps there and
+bounces, as in lock-step, instead of pushing on for the rest of its hold.
 """
 
 from katana_sm.core.babbling import BabblingConfig, RandomBabbling
@@ -39,6 +44,8 @@ from katana_sm.ros.interface import Node, run
 import numpy as np
 
 BABBLING_PHASES = ('babble', 'tool')
+#: In real time, a joint this many steps from a limit is taken to be at it.
+LIMIT_TOLERANCE_STEPS = 0.5
 
 
 class Babbling(Node):
@@ -56,8 +63,10 @@ class Babbling(Node):
         self.params = p
         self.lockstep = p['mode'] == 'lockstep'
         streams = np.random.SeedSequence(p['seed']).spawn(5)
-        self.babbling = RandomBabbling(katana_space(p['step']), np.random.default_rng(streams[0]),
-                                       config)
+        space = katana_space(p['step'])
+        self.babbling = RandomBabbling(space, np.random.default_rng(streams[0]), config)
+        self._low, self._high = np.array(space.joint_low), np.array(space.joint_high)
+        self._near = 0.0 if self.lockstep else LIMIT_TOLERANCE_STEPS * p['step']
         self.arms = [a.rstrip('/') for a in p['arms']]
         self._states = {}
         self._last_used = None
@@ -104,6 +113,10 @@ class Babbling(Node):
             self.emit(self._states[self.arms[0]][0])
 
     def emit(self, theta):
+        theta = np.asarray(theta, dtype=float)
+        if self._near:
+            theta = np.where(theta >= self._high - self._near, self._high, theta)
+            theta = np.where(theta <= self._low + self._near, self._low, theta)
         self.pub.publish(make_float_array(self, self.babbling.command(theta)))
         self.sent += 1
 

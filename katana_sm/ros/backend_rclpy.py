@@ -18,18 +18,30 @@ The rclpy backend (ROS 2 Jazzy): a thin adapter over :class:`rclpy.node.Node`.
 rclpy parses ``--ros-args`` itself (params files, remaps, namespaces) and owns the
 executor. Parameters from overrides are declared automatically so that the shared
 :mod:`katana_sm.ros.params` code checks names and types the same way as on DDS.
+
+SIGINT and SIGTERM end :func:`spin` as on the DDS backend, with the context still
+up, so that a node can still publish on its way out (a controller commands its arm
+to stop). rclpy's own handlers would shut the context down inside the signal,
+after which no publisher can publish: :func:`init` asks rclpy for none, and
+:func:`spin` installs its own, waking at least every :data:`MAX_WAIT_S`.
 """
 
 import importlib
+import signal
+import threading
 
 from katana_sm.ros.names import normalize_type_name
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 import rclpy.node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 NAME = 'rclpy'
+#: The longest the executor waits before looking at signals again (s).
+MAX_WAIT_S = 0.1
+_stop = threading.Event()
 
 __all__ = ['ExternalShutdownException', 'NAME', 'NodeImpl', 'create_node', 'init',
            'message_type', 'ok', 'shutdown', 'spin', 'spin_once',
@@ -105,7 +117,10 @@ def message_type(name):
 
 
 def init(args=None):
-    rclpy.init(args=args)
+    _stop.clear()
+    # No rclpy signal handlers: they would shut the context down before a node's
+    # last messages (a controller's stop) are out. spin() handles the signals.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
 
 
 def create_node(node_name):
@@ -113,11 +128,24 @@ def create_node(node_name):
 
 
 def ok():
-    return rclpy.ok()
+    return rclpy.ok() and not _stop.is_set()
 
 
 def spin(impl):
-    rclpy.spin(impl.node)
+    """Run the node's callbacks until :func:`shutdown`, SIGINT or SIGTERM."""
+    handlers = {}
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            handlers[signum] = signal.signal(signum, lambda signum, frame: _stop.set())
+    executor = SingleThreadedExecutor(context=impl.node.context)
+    executor.add_node(impl.node)
+    try:
+        while ok():
+            executor.spin_once(timeout_sec=MAX_WAIT_S)
+    finally:
+        executor.remove_node(impl.node)
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
 
 
 def spin_once(impl, timeout_s=0.1):
@@ -125,7 +153,8 @@ def spin_once(impl, timeout_s=0.1):
 
 
 def shutdown():
-    rclpy.try_shutdown()
+    """Ask :func:`spin` to return; the context stays up until :func:`try_shutdown`."""
+    _stop.set()
 
 
 def try_shutdown():

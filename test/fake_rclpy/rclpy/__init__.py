@@ -40,7 +40,7 @@ def get_default_context():
 def init(*, args=None, context=None, domain_id=None, signal_handler_options=None):
     context = context or _context.default_context
     context.init(args)
-    if signal_handler_options is None:
+    if signal_handler_options is None or signal_handler_options & 2:  # ALL or SIGTERM
         signal.signal(signal.SIGTERM, lambda signum, frame: context.try_shutdown())
 
 
