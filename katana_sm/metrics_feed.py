@@ -49,8 +49,23 @@ class MetricsFeed:
         self.open_evaluation = None
 
     def hand(self, arm, msg):
-        """Take a ``geometry_msgs/PointStamped`` hand of ``arm``; raise BadMessage if malformed."""
-        self.recorder.hand(arm, stamp_ns(msg.header), read_point(msg, 'hand_position'))
+        """
+        Take a ``geometry_msgs/PointStamped`` hand of ``arm``.
+
+        :return: the rows of evaluations this sample completed (usually ``[]``).
+        :raises BadMessage: for a malformed message.
+        """
+        return self._named(self.recorder.hand(arm, stamp_ns(msg.header),
+                                              read_point(msg, 'hand_position')))
+
+    def flush(self):
+        """Return the rows of ended evaluations whose last hands never came (at the end)."""
+        return self._named(self.recorder.flush())
+
+    def _named(self, rows):
+        for row in rows:
+            row['model'] = self.models.get(row['model'], row['model'])
+        return rows
 
     def metrics(self, arm, msg):
         """Take a controller's ``metrics`` (``diagnostic_msgs/DiagnosticArray``)."""
@@ -61,9 +76,10 @@ class MetricsFeed:
 
     def event(self, msg):
         """
-        Take a reaching task's event; return the rows of an evaluation that just ended.
+        Take a reaching task's event; return the rows of evaluations it completed.
 
-        :return: one row per model (named as the controllers report), or ``[]``.
+        :return: one row per model and evaluation (named as the controllers report), or
+            ``[]``; an evaluation's rows come once its hands have passed its last stop.
         :raises BadMessage: for a malformed event.
         """
         events = read_diagnostics(msg).get('reaching_task')
@@ -73,16 +89,14 @@ class MetricsFeed:
         try:
             if kind == 'start':
                 self.open_evaluation = (int(events['step']), events['tool'] == 'True')
-                self.recorder.start(*self.open_evaluation)
+                return self._named(self.recorder.start(*self.open_evaluation))
             elif kind == 'stop':
                 target = np.array([float(events[k]) for k in ('x', 'y', 'z')])
                 self.recorder.stop(int(events['stamp_ns']), target)
             elif kind == 'end':
                 rows = self.recorder.end()
                 self.open_evaluation = None
-                for row in rows:
-                    row['model'] = self.models.get(row['model'], row['model'])
-                return rows
+                return self._named(rows)
         except (KeyError, ValueError) as err:
             raise BadMessage(f'malformed event {events}: {err}') from None
         return []

@@ -94,11 +94,12 @@ def test_the_live_recorders_feed_and_the_bag_analysis_give_the_same_rows(tmp_pat
             event = STORE.deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray')
             live_rows += live.event(event)
         elif topic.endswith('/hand_position'):
-            live.hand(topic.rpartition('/')[0],
-                      STORE.deserialize_cdr(data, 'geometry_msgs/msg/PointStamped'))
+            live_rows += live.hand(topic.rpartition('/')[0],
+                                   STORE.deserialize_cdr(data, 'geometry_msgs/msg/PointStamped'))
         else:
             live.metrics(topic.rpartition('/')[0],
                          STORE.deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray'))
+    live_rows += live.flush()
     bag = write_bag(tmp_path / 'bag', messages)
     assert analyze(bag, tmp_path / 'out', figures=False)['rows'] == live_rows
 

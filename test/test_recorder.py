@@ -40,7 +40,8 @@ def test_a_stop_whose_hand_never_came_is_counted_missing():
     rec = StopRecorder(['RL'])
     rec.start(0, True)
     rec.stop(5, [0.0, 0.0, 0.0])
-    row = rec.end()[0]
+    assert rec.end() == []                  # it may still come
+    row = rec.flush()[0]
     assert row['missing'] == 1 and row['mean_m'] is None and row['tool'] is True
 
 
@@ -72,13 +73,17 @@ def real_time_run(rec, offsets_ns, period_ns=10_000_000, stops=4):
     Stop ``s`` ends at the conductor's mark ``10 * (s + 1)``; its target is the origin.
     """
     rec.start(0, False)
-    for t in range(10 * stops + 3):
+    for t in range(10 * stops + 1):
         for arm, offset in offsets_ns.items():
             stamp = t * period_ns + offset
             rec.hand(arm, stamp, [stamp * 1e-9, 0.0, 0.0])
         if t % 10 == 0 and t:
             rec.stop(t * period_ns, [0.0, 0.0, 0.0])
-    return {r['model']: r for r in rec.end()}
+    rows = rec.end()
+    # The end event came before the samples after the last stop: they settle it.
+    for arm, offset in offsets_ns.items():
+        rows += rec.hand(arm, (10 * stops + 1) * period_ns + offset, [9.0, 0.0, 0.0])
+    return {r['model']: r for r in rows + rec.flush()}
 
 
 def test_in_real_time_a_stop_is_measured_with_the_hand_sample_nearest_its_stamp():
@@ -116,9 +121,43 @@ def test_of_two_samples_as_near_the_earlier_measures_and_the_last_stop_settles_a
     rec.stop(1000, [0.0, 0.0, 0.0])
     rec.stop(2000, [0.0, 0.0, 0.0])        # its hand after it never comes
     rec.hand('a', 1998, [3.0, 0.0, 0.0])
-    assert rec.end()[0]['errors_m'] == [1.0, 3.0]
+    assert rec.end() == []
+    assert rec.flush()[0]['errors_m'] == [1.0, 3.0]
+    assert rec.flush() == [] and len(rec.rows) == 1
 
 
 def test_a_negative_tolerance_is_refused():
     with pytest.raises(ValueError, match='tolerance_s'):
         StopRecorder(['a'], tolerance_s=-0.1)
+
+
+def test_a_hand_sample_arriving_after_the_end_event_still_measures_the_last_stop():
+    # A loaded arm's samples may come in after the task has ended the evaluation.
+    rec = StopRecorder(['a', 'b'], tolerance_s=0.01)
+    rec.start(0, False)
+    rec.hand('a', 1000, [1.0, 0.0, 0.0])
+    rec.stop(1000, [0.0, 0.0, 0.0])
+    assert rec.end() == []
+    rows = rec.hand('b', 1002, [2.0, 0.0, 0.0])
+    assert {r['model']: r['errors_m'] for r in rows} == {'a': [1.0], 'b': [2.0]}
+
+
+def test_an_arm_that_went_quiet_is_given_up_once_the_others_are_well_past_the_stop():
+    rec = StopRecorder(['a', 'dead'], tolerance_s=0.01)
+    rec.start(0, False)
+    rec.stop(1_000_000_000, [0.0, 0.0, 0.0])
+    assert rec.end() == []
+    assert rec.hand('a', 1_000_000_000, [1.0, 0.0, 0.0]) == []
+    assert rec.hand('a', 1_500_000_000, [1.0, 0.0, 0.0]) == []
+    rows = {r['model']: r for r in rec.hand('a', 2_100_000_000, [1.0, 0.0, 0.0])}
+    assert rows['a']['errors_m'] == [1.0] and rows['dead']['missing'] == 1
+
+
+def test_the_next_evaluation_closes_the_one_still_waiting():
+    rec = StopRecorder(['a'], tolerance_s=0.01)
+    rec.start(0, False)
+    rec.hand('a', 995, [1.0, 0.0, 0.0])
+    rec.stop(1000, [0.0, 0.0, 0.0])
+    assert rec.end() == []
+    rows = rec.start(100, False)
+    assert [r['errors_m'] for r in rows] == [[1.0]] and rows[0]['step'] == 0

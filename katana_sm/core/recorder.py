@@ -28,10 +28,14 @@ stamp is the simulated time of one arm step, so the nearest sample is the one of
 the same stamp; in real time the stop carries the conductor's clock and the hand
 the arm's (or the tracker's), which never coincide: both are the ROS time the
 nodes stamp with (simulated time under ``use_sim_time``). As each arm's samples
-arrive in stamp order, a stop is settled as soon as a sample at or after its
-stamp has arrived; the stops still open when the evaluation ends take the
-nearest sample there is. The live recorder and the bag analysis apply this
-same rule to the same messages in the same order, so they give the same rows.
+arrive in stamp order, a stop is settled for an arm as soon as one of its samples
+at or after the stop's stamp has arrived, or, for an arm that has gone quiet, once
+any arm's samples are :data:`SETTLE_S` past it. An evaluation's rows come out when
+it has ended and all its stops are settled (so a hand sample that arrives after the
+end event, from a loaded arm, still counts), and at the latest when the next
+evaluation starts or :meth:`StopRecorder.flush` is called. The live recorder and
+the bag analysis apply this same rule to the same messages in the same order, so
+they give the same rows.
 """
 
 import bisect
@@ -41,6 +45,8 @@ import numpy as np
 #: Default largest distance (s) between a stop's stamp and the hand sample that
 #: measures it: five periods of the default 100 Hz arm, three of a 30 Hz camera.
 DEFAULT_TOLERANCE_S = 0.05
+#: An arm whose samples stay this far (s of stamps) behind the others' is given up on.
+SETTLE_S = 1.0
 
 
 class StopRecorder:
@@ -65,10 +71,16 @@ class StopRecorder:
         self._neurons = dict.fromkeys(self.arms, 0)
         self._eval = None
         self._waiting = []
+        self._ended = []
+        self._newest = None
         self.rows = []
 
     def hand(self, arm, stamp_ns, xyz):
-        """Record ``arm``'s hand at ``stamp_ns``."""
+        """
+        Record ``arm``'s hand at ``stamp_ns``.
+
+        :return: the rows of evaluations this sample completed (usually ``[]``).
+        """
         if arm not in self._hands:
             return
         stamp = int(stamp_ns)
@@ -80,7 +92,9 @@ class StopRecorder:
             for old in stamps[:len(stamps) - self.history]:
                 del hands[old]
             del stamps[:len(stamps) - self.history]
+        self._newest = stamp if self._newest is None else max(self._newest, stamp)
         self._resolve()
+        return self._collect()
 
     def neurons(self, arm, count):
         """Record the latest neuron count reported by ``arm``'s model."""
@@ -88,9 +102,15 @@ class StopRecorder:
             self._neurons[arm] = int(count)
 
     def start(self, step, tool, label=''):
-        """Start an evaluation after ``step`` babbling steps (``tool``: with the tool)."""
+        """
+        Start an evaluation after ``step`` babbling steps (``tool``: with the tool).
+
+        :return: the rows of the evaluations still open, which this closes.
+        """
+        rows = self.flush()
         self._eval = {'step': int(step), 'tool': bool(tool), 'label': label,
                       'errors': {a: {} for a in self.arms}, 'stops': 0}
+        return rows
 
     def stop(self, stamp_ns, target):
         """End a stop at ``stamp_ns``, the target being at ``target``."""
@@ -119,7 +139,9 @@ class StopRecorder:
     def _measure(self, stop, arm, final):
         """Measure ``stop`` on ``arm`` if its sample is settled (or ``final``); return if done."""
         stamp, settled = self.nearest(arm, stop['stamp'])
-        if not (settled or final):
+        given_up = self._newest is not None and \
+            self._newest > stop['stamp'] + self.tolerance_ns + int(SETTLE_S * 1e9)
+        if not (settled or final or given_up):
             return False
         if stamp is not None:
             stop['eval']['errors'][arm][stop['index']] = float(
@@ -127,23 +149,24 @@ class StopRecorder:
         stop['done'].add(arm)
         return True
 
-    def _resolve(self, final_eval=None):
+    def _resolve(self, final=False):
         still = []
         for stop in self._waiting:
-            final = stop['eval'] is final_eval
             for arm in self.arms:
                 if arm not in stop['done']:
                     self._measure(stop, arm, final)
-            if len(stop['done']) < len(self.arms) and not final:
+            if len(stop['done']) < len(self.arms):
                 still.append(stop)
         self._waiting = still
 
     def end(self):
         """
-        End the evaluation; return its rows (one per arm), also kept in :attr:`rows`.
+        End the evaluation; return the rows (one per arm) of those now complete.
 
-        A stop with no hand sample within the tolerance counts as missing (``missing``
-        in the row).
+        An evaluation is complete once each of its stops is settled on every arm; its
+        rows are returned then, by this call, by :meth:`hand`, :meth:`start` or
+        :meth:`flush`, and kept in :attr:`rows`. A stop with no hand sample within the
+        tolerance counts as missing (``missing`` in the row).
         """
         ev, self._eval = self._eval, None
         if ev is None:
@@ -152,7 +175,28 @@ class StopRecorder:
         # the whole evaluation; at its start a controller's report may still be on
         # its way (it comes from another publisher than the task's start event).
         ev['neurons'] = dict(self._neurons)
-        self._resolve(final_eval=ev)
+        self._ended.append(ev)
+        return self._collect()
+
+    def flush(self):
+        """Settle every stop of the ended evaluations with what has arrived; return their rows."""
+        if self._ended:
+            open_eval = [w for w in self._waiting if w['eval'] is self._eval]
+            self._waiting = [w for w in self._waiting if w['eval'] is not self._eval]
+            self._resolve(final=True)
+            self._waiting = open_eval
+        return self._collect()
+
+    def _collect(self):
+        """Return (and keep) the rows of the ended evaluations complete, in order."""
+        rows = []
+        pending = {id(w['eval']) for w in self._waiting}
+        while self._ended and id(self._ended[0]) not in pending:
+            rows += self._rows(self._ended.pop(0))
+        self.rows.extend(rows)
+        return rows
+
+    def _rows(self, ev):
         rows = []
         for arm in self.arms:
             measured = ev['errors'][arm]
@@ -167,5 +211,4 @@ class StopRecorder:
                 row.update(mean_m=None, median_m=None, p90_m=None)
             row['errors_m'] = errors.tolist()
             rows.append(row)
-        self.rows.extend(rows)
         return rows

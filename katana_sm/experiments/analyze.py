@@ -124,7 +124,7 @@ class Replay(MetricsFeed):
 
     def on_hand(self, arm, msg):
         try:
-            self.hand(arm, msg)
+            self.rows.extend(self.hand(arm, msg))
         except BadMessage as err:
             self.dropped.append(f'a malformed hand_position of {arm}: {err}')
 
@@ -163,6 +163,8 @@ def replay(bag, arms=DEFAULT_ARMS, store=None, hand=HAND_TOPIC,
             undecodable[topic] = undecodable.get(topic, 0) + 1
             continue
         handlers[topic](msg)
+    # As the live recorder at shutdown: what still waits for a hand that never came.
+    state.rows.extend(state.flush())
     warnings = list(bag.warnings)
     for topic, count in sorted(undecodable.items()):
         warnings.append(f'{count} message(s) on {topic} could not be decoded: skipped')

@@ -131,7 +131,10 @@ class ArmSim(Node):
         self.frames = 0
 
         self.joint_pub = self.create_publisher('sensor_msgs/msg/JointState', 'joint_states')
-        self.hand_pub = (self.create_publisher('geometry_msgs/msg/PointStamped', 'hand_position')
+        # A deep history: the recorder measures every stop with these samples, and a
+        # reliable writer drops the ones a lagging reader has not taken once it is full.
+        self.hand_pub = (self.create_publisher('geometry_msgs/msg/PointStamped', 'hand_position',
+                                               depth=1000)
                          if p['publish_hand'] else None)
         self.diag_pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray',
                                               'diagnostics')

@@ -21,8 +21,9 @@ end), to each arm's ``hand_position`` and to each controller's ``metrics``
 nearest the stop's stamp, within ``stop_tolerance_s`` (the same stamp in
 lock-step; in real time the stop and the hand carry different nodes' clocks),
 with :class:`katana_sm.metrics_feed.MetricsFeed`, shared with the bag analysis,
-and at the end of each evaluation appends one row per model to ``csv_path`` and
-publishes the rows on ``metrics`` (``diagnostic_msgs/DiagnosticArray``).
+and when an evaluation has ended and every arm's hand has passed its last stop
+appends one row per model to ``csv_path`` and publishes the rows on ``metrics``
+(``diagnostic_msgs/DiagnosticArray``); at shutdown it writes what still waits.
 """
 
 import csv
@@ -65,10 +66,13 @@ class MetricsRecorder(Node):
 
     def on_hand(self, arm, msg):
         try:
-            self.feed.hand(arm, msg)
+            rows = self.feed.hand(arm, msg)
         except BadMessage as err:
             self.logger.warning(f'dropped malformed hand_position of {arm}: {err}',
                                 throttle_duration_sec=2.0, throttle_key=arm)
+            return
+        if rows:
+            self.write(rows)
 
     def on_metrics(self, arm, msg):
         self.feed.metrics(arm, msg)
@@ -94,6 +98,16 @@ class MetricsRecorder(Node):
             self.logger.info(f"step {row['step']}{' (tool)' if row['tool'] else ''} "
                              f"{row['model']}: mean {1000 * (row['mean_m'] or np.nan):.1f} mm "
                              f"over {row['stops'] - row['missing']} stops")
+
+    def destroy_node(self):
+        """Write the evaluations still waiting for a hand (an arm went quiet), then stop."""
+        try:
+            if self.started and not self._destroyed:
+                rows = self.feed.flush()
+                if rows:
+                    self.write(rows)
+        finally:
+            super().destroy_node()
 
 
 def main(args=None):
