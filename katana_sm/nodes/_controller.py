@@ -26,7 +26,9 @@ to ``<position_controller>/commands``, or a one-point trajectory to
 A cycle runs when a go signal (a babbling command, or a target when reaching)
 has arrived and the arm's state is newer than at the last cycle; in
 ``mode: lockstep`` the hand and the target must carry the joint state's stamp,
-in ``realtime`` the hand must be within ``sync_tolerance_s`` of it. With no fresh
+in ``realtime`` the hand must be newer than at the last cycle too, and within
+``sync_tolerance_s`` of the joint state (so that a posture is never paired with
+the previous period's hand). With no fresh
 joint state the controller sends nothing and waits (a warning says so), and it
 resumes when the arm comes back; in real time, cycles further apart than
 ``stream_gap_s`` (default three control periods) break the model's sample
@@ -138,6 +140,7 @@ class ControllerNode(Node):
         #: When each input last arrived (s, this node's clock), to name a stale one.
         self._received = {}
         self._last_cycle_ns = None
+        self._last_hand_ns = None
         self._cycles = 0
         self.stopped_because = ''
 
@@ -259,6 +262,8 @@ class ControllerNode(Node):
             # A babbling command or target of the other phase is stale now.
             if phase == 'reach':
                 self._babble = None
+            else:
+                self._target = None
             self.publish_metrics()
         self.try_cycle()
 
@@ -278,11 +283,17 @@ class ControllerNode(Node):
         hand, hand_stamp = self._hand
         if self.lockstep and hand_stamp != stamp:
             return None
+        if not self.lockstep and self._last_hand_ns is not None and \
+                hand_stamp <= self._last_hand_ns:
+            # The arm's new state came before its new hand: a cycle now would pair this
+            # posture with the last period's hand, so every law and reward would be
+            # learned one period out of step. Wait for the hand.
+            return None
         if not self.lockstep and abs(hand_stamp - stamp) > self._sync_ns:
             self.logger.warning('hand_position and joint_states are out of sync: waiting',
                                 throttle_duration_sec=5.0)
             return None
-        return theta, hand, stamp
+        return theta, hand, stamp, hand_stamp
 
     def try_cycle(self):
         """Run a cycle if its inputs are there; an exception in it stops the arm first."""
@@ -299,30 +310,40 @@ class ControllerNode(Node):
         phase = self.core.phase
         if phase is None:
             return
+        go = '/target_position' if phase == 'reach' else 'babble_commands'
         if phase == 'reach':
             if self._target is None or not self._target[2]:
                 return
         elif self._babble is None:
             return
+        if not self.lockstep and \
+                self.now_s() - self._received.get(go, -np.inf) > self.control.timeout_s:
+            return  # the babbling or the task went quiet: watch_inputs stops the arm
         state = self._state()
         if state is None:
             return
-        theta, hand, stamp = state
+        theta, hand, stamp, hand_stamp = state
         if not self.lockstep and self._last_cycle_ns is not None and \
                 stamp - self._last_cycle_ns > self._gap_ns:
             # In lock-step the stamps jump over an evaluation, after which the arm is
             # put back where it was; in real time a gap breaks the sample stream.
             self.core.model.reset()
+        # In lock-step each babbling command or target is one tick, used once. In real
+        # time every new state of the arm is a cycle, with the latest command or target
+        # (while fresh): the arm applies the command until the next one anyway, and a
+        # state with no cycle would let it move two steps where the model learns one.
         if phase == 'reach':
             target, target_stamp, _ = self._target
             if self.lockstep and target_stamp != stamp:
                 return
             command = self.core.step(theta, hand, x_target=target)
-            self._target = (target, target_stamp, False)
+            self._target = (target, target_stamp, not self.lockstep)
         else:
             command = self.core.step(theta, hand, babble=self._babble)
-            self._babble = None
+            if self.lockstep:
+                self._babble = None
         self._last_cycle_ns = stamp
+        self._last_hand_ns = hand_stamp
         self._cycles += 1
         self.publish_command(theta, command, stamp)
 
