@@ -1,0 +1,168 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The paper's graph, shortened, in real time: every stop measured, numbers like lock-step's.
+
+The protocol of ``test_graph_learning`` (600 babbling steps, evaluations at 0, 300
+and 600 of 240 iterations and 8 stops), every node on its own timer at 50 Hz, the
+recorder measuring each stop with the hand sample nearest its stamp (within 0.05 s).
+On main every stop of such a run went missing.
+
+Real time is not lock-step: a command may land a period late or be held a period
+longer, so the models learn from a slightly different stream than the harness's. The
+bounds below come from 17 runs on this 2-core machine while other engineers' tests
+ran (load 7 to 14), at 100 and 50 Hz, after the controller stopped pairing a posture
+with the previous period's hand. Against the harness on the same seed (AS 41 and 69
+neurons, 47.9 mm at 300 and 600 steps; DSM 81 and 117 neurons, 15.5 mm):
+
+- AS: neurons 36-43 and 64-75 (-12 % to +9 %), error 36.9-61.3 mm (-23 % to +28 %);
+- DSM: neurons 73-117 and 114-173 (-10 % to +48 %), half the runs exactly 81 at 300;
+  error 13.9-40 mm, and 57-207 mm in one run at load 14 and 100 Hz, where its
+  open-loop prediction is the most sensitive to a late command;
+- RL (its own generator, not the harness's): 39-464 mm per evaluation, against
+  30-481 mm for the harness over seeds 0-9;
+- stops: up to 4 of 72 missing while the arm kept only 10 hand samples for a
+  lagging recorder, none in the 12 runs since it keeps 1000.
+
+So the test asks for every row with all its stops (two missing at most over the run),
+step 0 (nothing learned) within 5 % of the harness, AS within 20 % (neurons) and
+35 % (error), DSM within -30 %/+60 % (neurons), below a third of its step-0 error and
+at most 4x the harness's (error), and RL within the harness's range over 20 seeds,
+widened by half. Each bound fails for a run that measures nothing, learns nothing or
+learns out of step badly; none is a speed target.
+"""
+
+import csv
+import time
+
+from katana_sm.experiments.katana import make_config, run_seed
+from katana_sm.graphs import paper_graph
+from nodes_support import NodeProcess
+import numpy as np
+import pytest
+from test_graph_learning import EVALUATIONS, SHORT, SHORT_YAML
+
+pytestmark = pytest.mark.timeout(600)
+
+RATE_HZ = 50.0
+REALTIME_YAML = f"""
+/*/arm_sim:
+  ros__parameters:
+    mode: realtime
+    rate_hz: {RATE_HZ}
+/as/as_controller:
+  ros__parameters:
+    mode: realtime
+    controller: {{rate_hz: {RATE_HZ}}}
+/dsm/dsm_controller:
+  ros__parameters:
+    mode: realtime
+    controller: {{rate_hz: {RATE_HZ}}}
+/rl/rl_controller:
+  ros__parameters:
+    mode: realtime
+    controller: {{rate_hz: {RATE_HZ}}}
+/babbling:
+  ros__parameters:
+    mode: realtime
+    rate_hz: {RATE_HZ}
+/reaching_task:
+  ros__parameters:
+    mode: realtime
+    rate_hz: {RATE_HZ}
+"""
+
+
+@pytest.fixture(scope='module')
+def realtime_run(tmp_path_factory, loopback_node_domain):
+    tmp = tmp_path_factory.mktemp('graph_rt')
+    files = []
+    for name, text in (('short.yaml', SHORT_YAML), ('realtime.yaml', REALTIME_YAML)):
+        (tmp / name).write_text(text)
+        files.append(tmp / name)
+    csv_path = tmp / 'metrics.csv'
+    nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log')
+             for spec in paper_graph(files, csv_path=str(csv_path))]
+    conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
+    started = time.monotonic()
+    try:
+        code = conductor.wait(timeout_s=300.0)
+    finally:
+        codes = {n.spec.label: n.stop(grace_s=5.0) for n in nodes}
+    logs = {n.spec.label: n.log() for n in nodes}
+    with open(csv_path, newline='') as stream:
+        rows = list(csv.DictReader(stream))
+    return {'code': code, 'codes': codes, 'rows': rows, 'logs': logs,
+            'wall_s': time.monotonic() - started}
+
+
+def harness_evaluations(seed=0):
+    config = make_config(dict(SHORT, **{'eval.static_targets': 2, 'eval.static_steps': 2,
+                                        'seed': seed}))
+    return {(ev['step'], model): (ev['neurons'][model], float(np.mean(ev['errors'][model])))
+            for ev in run_seed(config)['evaluations'] for model in ('AS', 'DSM', 'RL')}
+
+
+@pytest.fixture(scope='module')
+def harness():
+    return harness_evaluations(0)
+
+
+def rows_by_key(realtime_run):
+    return {(int(r['step']), r['model']): r for r in realtime_run['rows']}
+
+
+def test_the_real_time_graph_runs_to_its_end_and_every_stop_is_measured(realtime_run):
+    assert realtime_run['code'] == 0, realtime_run['logs']['reaching_task']
+    rows = rows_by_key(realtime_run)
+    assert sorted(rows) == sorted((s, m) for s in EVALUATIONS for m in ('AS', 'DSM', 'RL'))
+    assert all(r['stops'] == '8' and r['mean_m'] != '' for r in rows.values()), rows
+    missing = sum(int(r['missing']) for r in rows.values())
+    print(f'real time: {missing} of {8 * len(rows)} stops missing, '
+          f"{realtime_run['wall_s']:.1f} s")
+    assert missing <= 2, rows
+
+
+def test_real_time_learns_as_the_lock_step_harness_does_within_stated_bounds(
+        realtime_run, harness):
+    rows = rows_by_key(realtime_run)
+    for (step, model), row in sorted(rows.items()):
+        neurons, error = harness[(step, model)]
+        print(f'{model} step {step}: real time {row["neurons"]} neurons, '
+              f'{1000 * float(row["mean_m"]):.1f} mm ({row["missing"]} missing); '
+              f'lock-step {neurons}, '
+              f'{1000 * error:.1f} mm')
+    for model in ('AS', 'DSM'):
+        assert float(rows[(0, model)]['mean_m']) == pytest.approx(harness[(0, model)][1],
+                                                                  rel=0.05)
+    for step in EVALUATIONS[1:]:
+        neurons, error = harness[(step, 'AS')]
+        assert int(rows[(step, 'AS')]['neurons']) == pytest.approx(neurons, rel=0.2)
+        assert float(rows[(step, 'AS')]['mean_m']) == pytest.approx(error, rel=0.35)
+        neurons, error = harness[(step, 'DSM')]
+        assert 0.7 * neurons <= int(rows[(step, 'DSM')]['neurons']) <= 1.6 * neurons
+        dsm = float(rows[(step, 'DSM')]['mean_m'])
+        assert dsm < float(rows[(0, 'DSM')]['mean_m']) / 3 and dsm <= 4 * error, dsm
+
+
+def test_real_time_rl_is_within_the_harness_distribution(realtime_run):
+    seeds = [harness_evaluations(seed) for seed in range(20)]
+    pooled = [errors[(step, 'RL')][1] for errors in seeds for step in EVALUATIONS]
+    low, high = 0.5 * min(pooled), 1.5 * max(pooled)
+    rows = rows_by_key(realtime_run)
+    for step in EVALUATIONS:
+        row = rows[(step, 'RL')]
+        assert row['neurons'] == '0'
+        assert low <= float(row['mean_m']) <= high, (step, row, low, high)
