@@ -135,7 +135,8 @@ def test_the_metadata_has_jazzys_version_qos_profiles_and_type_hashes(mcap_run):
     # The publisher's own QoS: reaching_task's events writer keeps 1000 samples.
     assert events['offered_qos_profiles'] == [jazzy_profile(1000)]
     hand = topics['/dsm/hand_position']['topic_metadata']
-    assert hand['offered_qos_profiles'] == [jazzy_profile(10)]
+    # arm_sim's hand writer keeps 1000 too, so that a lagging recorder loses none.
+    assert hand['offered_qos_profiles'] == [jazzy_profile(1000)]
     for entry in topics.values():
         meta = entry['topic_metadata']
         assert meta['serialization_format'] == 'cdr'
@@ -143,7 +144,7 @@ def test_the_metadata_has_jazzys_version_qos_profiles_and_type_hashes(mcap_run):
     # The MCAP channels carry the same, under the keys Jazzy's MCAP plugin writes.
     scanned, _, problem = _scan_mcap(mcap_run['bag'] / 'bag.mcap')
     assert problem is None
-    assert scanned['/dsm/hand_position'].offered_qos_profiles == [jazzy_profile(10)]
+    assert scanned['/dsm/hand_position'].offered_qos_profiles == [jazzy_profile(1000)]
     assert scanned['/dsm/hand_position'].type_hash == hand['type_description_hash']
 
 

@@ -44,19 +44,23 @@ SHORT_YAML = """
 EVALUATIONS = (0, 300, 600)
 
 
-@pytest.fixture(scope='module')
-def graph_run(tmp_path_factory, loopback_node_domain):
-    """Run the shortened lock-step graph to its end; return the CSV rows and the logs."""
-    tmp = tmp_path_factory.mktemp('graph')
-    short = tmp / 'short.yaml'
-    short.write_text(SHORT_YAML)
+def run_paper_graph(tmp, params, timeout_s):
+    """
+    Run the paper's graph with ``params`` files (``{name: YAML}``) to the task's end.
+
+    :return: the conductor's exit code, every node's, the CSV rows, the logs, the wall time.
+    """
+    files = []
+    for name, text in params.items():
+        (tmp / name).write_text(text)
+        files.append(tmp / name)
     csv_path = tmp / 'metrics.csv'
     nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log')
-             for spec in paper_graph([short], csv_path=str(csv_path))]
+             for spec in paper_graph(files, csv_path=str(csv_path))]
     conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
     started = time.monotonic()
     try:
-        code = conductor.wait(timeout_s=200.0)
+        code = conductor.wait(timeout_s=timeout_s)
     finally:
         codes = {n.spec.label: n.stop(grace_s=5.0) for n in nodes}
     logs = {n.spec.label: n.log() for n in nodes}
@@ -64,6 +68,13 @@ def graph_run(tmp_path_factory, loopback_node_domain):
         rows = list(csv.DictReader(stream))
     return {'code': code, 'codes': codes, 'rows': rows, 'logs': logs,
             'wall_s': time.monotonic() - started}
+
+
+@pytest.fixture(scope='module')
+def graph_run(tmp_path_factory, loopback_node_domain):
+    """Run the shortened lock-step graph to its end; return the CSV rows and the logs."""
+    return run_paper_graph(tmp_path_factory.mktemp('graph'), {'short.yaml': SHORT_YAML},
+                           timeout_s=200.0)
 
 
 def by_model(rows, model):

@@ -44,15 +44,10 @@ widened by half. Each bound fails for a run that measures nothing, learns nothin
 learns out of step badly; none is a speed target.
 """
 
-import csv
-import time
-
 from katana_sm.experiments.katana import make_config, run_seed
-from katana_sm.graphs import paper_graph
-from nodes_support import NodeProcess
 import numpy as np
 import pytest
-from test_graph_learning import EVALUATIONS, SHORT, SHORT_YAML
+from test_graph_learning import EVALUATIONS, run_paper_graph, SHORT, SHORT_YAML
 
 pytestmark = pytest.mark.timeout(600)
 
@@ -87,25 +82,9 @@ REALTIME_YAML = f"""
 
 @pytest.fixture(scope='module')
 def realtime_run(tmp_path_factory, loopback_node_domain):
-    tmp = tmp_path_factory.mktemp('graph_rt')
-    files = []
-    for name, text in (('short.yaml', SHORT_YAML), ('realtime.yaml', REALTIME_YAML)):
-        (tmp / name).write_text(text)
-        files.append(tmp / name)
-    csv_path = tmp / 'metrics.csv'
-    nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log')
-             for spec in paper_graph(files, csv_path=str(csv_path))]
-    conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
-    started = time.monotonic()
-    try:
-        code = conductor.wait(timeout_s=300.0)
-    finally:
-        codes = {n.spec.label: n.stop(grace_s=5.0) for n in nodes}
-    logs = {n.spec.label: n.log() for n in nodes}
-    with open(csv_path, newline='') as stream:
-        rows = list(csv.DictReader(stream))
-    return {'code': code, 'codes': codes, 'rows': rows, 'logs': logs,
-            'wall_s': time.monotonic() - started}
+    return run_paper_graph(tmp_path_factory.mktemp('graph_rt'),
+                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML},
+                           timeout_s=300.0)
 
 
 def harness_evaluations(seed=0):
