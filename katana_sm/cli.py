@@ -16,8 +16,9 @@
 The ``katana-sm`` command line.
 
 ``katana-sm reproduce toy --out DIR [--seed S] [--set key=value ...]``
-``katana-sm reproduce katana --seeds N --out DIR [--set key=value ...]``
-``katana-sm launch paper|demo [--params FILE] [--seed S] [--out DIR] [--record BAG]``
+``katana-sm reproduce katana --seeds N --out DIR [--profile NAME] [--set key=value ...]``
+``katana-sm launch paper|demo [--profile NAME] [--params FILE] [--seed S] [--out DIR]``
+``[--record BAG]``
 ``katana-sm record -o BAG [--storage mcap|sqlite3] [topics ...]``
 ``katana-sm analyze BAG --out DIR``
 ``katana-sm demo --out DIR``: the main job on the embedded defaults.
@@ -34,6 +35,9 @@ from katana_sm.core.config import ConfigError, parse_assignments
 
 def _reproduce_toy(args):
     from katana_sm.experiments import toy
+    if args.profile is not None:
+        raise ConfigError('profile', 'profiles are for the Katana experiment; the 1-DOF '
+                          'experiment takes --set')
     overrides = parse_assignments(args.set)
     if args.seed is not None:
         overrides['seed'] = args.seed
@@ -43,6 +47,8 @@ def _reproduce_toy(args):
 
 def _reproduce_katana(args):
     overrides = parse_assignments(args.set)
+    if args.profile is not None and (args.body == 'pybullet' or args.vision == 'camera'):
+        raise ConfigError('profile', 'the physics and vision loop takes --set only')
     if args.body == 'pybullet' or args.vision == 'camera':
         # Physics and the camera in the loop: a shorter protocol of its own.
         from katana_sm.experiments import vision_loop
@@ -63,7 +69,7 @@ def _reproduce_katana(args):
     if args.vision is not None:
         overrides['vision'] = args.vision
     return katana.reproduce(args.out, seeds=args.seeds, overrides=overrides,
-                            progress=not args.quiet)
+                            progress=not args.quiet, profile=args.profile)
 
 
 def _print_report(report, paths, out):
@@ -99,7 +105,9 @@ def cmd_launch(args):
     """Start a node graph on the DDS backend until it is done or Ctrl-C/SIGTERM."""
     from katana_sm import graphs
     os.makedirs(args.out, exist_ok=True)
-    specs = graphs.graph(args.graph, params_files=tuple(args.params),
+    from katana_sm.profiles import profile_path
+    profile = (profile_path(args.profile),) if args.profile else ()
+    specs = graphs.graph(args.graph, params_files=profile + tuple(args.params),
                          csv_path=os.path.join(args.out, 'metrics.csv'), seed=args.seed)
     env = {'ROS_DOMAIN_ID': str(args.domain_id)} if args.domain_id is not None else None
     if args.record:
@@ -143,6 +151,9 @@ def build_parser():
     rep.add_argument('--seeds', type=int, default=1, help='number of seeds (katana)')
     rep.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                      help="override a parameter by its dotted name, e.g. 'dsm.vigilance=0.05'")
+    rep.add_argument('--profile', default=None, metavar='NAME',
+                     help='katana: a parameter profile, config/NAME.yaml or a params file '
+                          "(default: the paper's settings)")
     rep.add_argument('--body', default=None, help='katana: kinematic or pybullet')
     rep.add_argument('--vision', default=None, help='katana: truth or camera')
     rep.add_argument('--quiet', action='store_true', help='no progress bar')
@@ -152,6 +163,9 @@ def build_parser():
     lau.add_argument('graph', choices=('paper', 'demo', 'vision'))
     lau.add_argument('--params', action='append', default=[], metavar='FILE',
                      help="ROS 2 parameter file applied after the graph's own")
+    lau.add_argument('--profile', default=None, metavar='NAME',
+                     help='a parameter profile, config/NAME.yaml or a params file, applied '
+                          "after the graph's own files and before --params")
     lau.add_argument('--seed', type=int, default=None)
     lau.add_argument('--out', default='results/graph', help='where the recorder writes')
     lau.add_argument('--domain-id', type=int, default=None,

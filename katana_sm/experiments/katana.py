@@ -226,9 +226,26 @@ class KatanaExperimentConfig:
         return self.tool.at_step <= self.steps
 
 
-def make_config(overrides=None):
-    """Return the default configuration with dotted-name ``overrides`` applied."""
-    return override(KatanaExperimentConfig(), overrides or {})
+def harness_groups():
+    """Return the parameter groups of the experiment (``arm``, ``babble``, ``dsm``, ...)."""
+    defaults = KatanaExperimentConfig()
+    return tuple(f.name.rstrip('_') for f in dataclasses.fields(defaults)
+                 if dataclasses.is_dataclass(getattr(defaults, f.name)))
+
+
+def make_config(overrides=None, profile=None):
+    """
+    Return the configuration of a profile with dotted-name ``overrides`` applied.
+
+    :param overrides: e.g. ``{'dsm.vigilance': '0.01'}``, applied last.
+    :param profile: a profile name (``config/<name>.yaml``) or params file; None is
+        the code's defaults, the paper's profile.
+    :raises ConfigError: naming the key (or the profile) that is wrong.
+    """
+    from katana_sm.profiles import harness_overrides
+    values = harness_overrides(profile, harness_groups())
+    values.update(overrides or {})
+    return override(KatanaExperimentConfig(), values)
 
 
 # -- one seed -----------------------------------------------------------------------
@@ -545,7 +562,7 @@ def run_seeds(config, seeds=1, progress=None):
         return [f.result() for f in futures]
 
 
-def reproduce(out_dir, seeds=1, overrides=None, progress=True):
+def reproduce(out_dir, seeds=1, overrides=None, progress=True, profile=None):
     """
     Run the 4-DOF experiment and write figures, CSV curves and summaries to ``out_dir``.
 
@@ -553,12 +570,13 @@ def reproduce(out_dir, seeds=1, overrides=None, progress=True):
     :param seeds: number of seeds (run in parallel processes, ``workers`` at a time).
     :param overrides: dotted-name parameter overrides, e.g. ``{'dsm.vigilance': 0.01}``.
     :param progress: show a progress bar on stderr.
+    :param profile: a profile name or params file (see :func:`make_config`).
     :return: the summary (also written as ``summary.json``), with ``files`` written.
     :raises ConfigError: for an unknown parameter or a bad value.
     """
     from katana_sm.experiments import katana_figures
     from tqdm import tqdm
-    config = make_config(overrides)
+    config = make_config(overrides, profile)
     os.makedirs(out_dir, exist_ok=True)
     started = time.perf_counter()
     total = work_units(config) * int(seeds)
@@ -567,6 +585,7 @@ def reproduce(out_dir, seeds=1, overrides=None, progress=True):
         results = run_seeds(config, seeds, bar.update)
     wall = time.perf_counter() - started
     summary = katana_figures.summarise(results, config, wall)
+    summary['profile'] = 'paper' if profile is None else str(profile)
     files = katana_figures.write_all(results, summary, config, out_dir)
     summary['files'] = files
     return summary

@@ -61,12 +61,11 @@ def _flatten(values, prefix, out, where):
             out[key] = value
 
 
-def load_params_file(path, fully_qualified_name):
+def read_params_file(path):
     """
-    Return ``{dotted_name: value}`` for one node from a ROS 2 params file.
+    Return every section of a ROS 2 params file, ``{node_key: {dotted_name: value}}``.
 
     :param path: the YAML file.
-    :param fully_qualified_name: the node, e.g. ``/dsm/dsm_controller``.
     :raises ConfigError: for a file that is missing or not in the params-file format.
     """
     try:
@@ -80,17 +79,32 @@ def load_params_file(path, fully_qualified_name):
         return {}
     if not isinstance(document, dict):
         raise ConfigError(str(path), 'a params file maps node names to ros__parameters')
-    out = {}
+    sections = {}
     for node_key, entry in document.items():
         if not isinstance(entry, dict) or set(entry) != {'ros__parameters'}:
             raise ConfigError(f'{path}: {node_key}',
                               "expected exactly one key, 'ros__parameters'")
-        if not _node_pattern(str(node_key)).match(fully_qualified_name):
-            continue
         values = entry['ros__parameters'] or {}
         if not isinstance(values, dict):
             raise ConfigError(f'{path}: {node_key}', 'ros__parameters must be a mapping')
-        _flatten(values, '', out, path)
+        flat = {}
+        _flatten(values, '', flat, path)
+        sections[str(node_key)] = flat
+    return sections
+
+
+def load_params_file(path, fully_qualified_name):
+    """
+    Return ``{dotted_name: value}`` for one node from a ROS 2 params file.
+
+    :param path: the YAML file.
+    :param fully_qualified_name: the node, e.g. ``/dsm/dsm_controller``.
+    :raises ConfigError: for a file that is missing or not in the params-file format.
+    """
+    out = {}
+    for node_key, values in read_params_file(path).items():
+        if _node_pattern(node_key).match(fully_qualified_name):
+            out.update(values)
     return out
 
 

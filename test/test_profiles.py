@@ -1,0 +1,96 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Profiles: one params file sets a model the same way in the graph and in the harness."""
+
+from katana_sm import cli
+from katana_sm.core.config import ConfigError
+from katana_sm.experiments import katana
+from katana_sm.ros.params import load_params_file
+import pytest
+
+PROFILE = """\
+/dsm/dsm_controller:
+  ros__parameters:
+    mode: lockstep
+    dsm:
+      vigilance: 0.02
+      select: exhaustive
+/as/as_controller:
+  ros__parameters:
+    as:
+      vigilance: 0.97
+/babbling:
+  ros__parameters:
+    seed: 3
+    babble:
+      hold_max: 40
+"""
+
+
+def write(tmp_path, text, name='mine.yaml'):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def test_the_harness_takes_the_groups_the_nodes_declare_and_nothing_else(tmp_path):
+    config = katana.make_config(profile=write(tmp_path, PROFILE))
+    assert config.dsm.vigilance == 0.02 and config.dsm.select == 'exhaustive'
+    assert config.as_.vigilance == 0.97 and config.babble.hold_max == 40
+    # Node-only keys (mode, the babbling's seed) are not the harness's.
+    assert config.seed == 0
+    # The graph reads the very same values from the same file.
+    assert load_params_file(write(tmp_path, PROFILE), '/dsm/dsm_controller')['dsm.vigilance'] \
+        == 0.02
+
+
+def test_set_overrides_win_over_the_profile(tmp_path):
+    config = katana.make_config({'dsm.vigilance': '0.05'}, profile=write(tmp_path, PROFILE))
+    assert config.dsm.vigilance == 0.05 and config.dsm.select == 'exhaustive'
+
+
+def test_no_profile_and_the_paper_profile_are_the_defaults():
+    assert katana.make_config(profile='paper') == katana.make_config() == \
+        katana.KatanaExperimentConfig()
+
+
+def test_two_sections_that_disagree_are_an_error_naming_both(tmp_path):
+    text = PROFILE + '/other/dsm_controller:\n  ros__parameters:\n    dsm:\n      vigilance: 0.5\n'
+    with pytest.raises(ConfigError) as err:
+        katana.make_config(profile=write(tmp_path, text))
+    assert err.value.key == 'dsm.vigilance'
+    assert '/dsm/dsm_controller' in str(err.value) and '/other/dsm_controller' in str(err.value)
+
+
+def test_a_bad_value_in_a_profile_names_the_key(tmp_path):
+    text = '/dsm/dsm_controller:\n  ros__parameters:\n    dsm:\n      vigilence: 0.1\n'
+    with pytest.raises(ConfigError) as err:
+        katana.make_config(profile=write(tmp_path, text))
+    assert err.value.key == 'dsm.vigilence'
+
+
+def test_an_unknown_profile_is_an_error_listing_the_known_ones(capsys, tmp_path):
+    with pytest.raises(ConfigError) as err:
+        katana.make_config(profile='nonesuch')
+    assert 'nonesuch' in str(err.value) and 'paper' in str(err.value)
+    code = cli.main(['reproduce', 'katana', '--out', str(tmp_path), '--profile', 'nonesuch'])
+    assert code == 2 and "no profile 'nonesuch'" in capsys.readouterr().err
+
+
+def test_a_malformed_profile_names_the_file_and_section(tmp_path):
+    path = write(tmp_path, '/dsm/dsm_controller:\n  dsm:\n    vigilance: 0.1\n')
+    with pytest.raises(ConfigError) as err:
+        katana.make_config(profile=path)
+    assert path in str(err.value) and '/dsm/dsm_controller' in str(err.value)
