@@ -14,7 +14,7 @@
 
 """SAW categorisation: exact winners at every scale, activities, storage."""
 
-from katana_sm.core.saw import lms_step, Rows, SAW, winners_at, wta
+from katana_sm.core.saw import lms_step, nearest_k, Rows, SAW, winners_at, wta
 import numpy as np
 import pytest
 
@@ -205,3 +205,35 @@ def test_winners_of_several_layers_at_once_equal_each_layers_winner():
                 assert k == naive_winner(layer.prototypes, q)[0]
             else:
                 assert k == -1
+
+
+def scan_k(prototypes, e, k):
+    d = np.abs(prototypes - e).sum(axis=1)
+    order = np.lexsort((np.arange(len(d)), d))[:k]
+    return order, d[order]
+
+
+@pytest.mark.parametrize('n, dims', [(300, 4), (3000, 4), (3000, 3), (2500, 6)])
+def test_k_nearest_equal_a_full_scan_near_far_and_on_duplicates(n, dims):
+    rng = np.random.default_rng(n + dims)
+    saw = SAW(dims)
+    walk = np.cumsum(rng.normal(0.0, 0.004, (n, dims)), axis=0) % 1.0
+    for p in np.vstack([walk, walk[:40]]):  # duplicated prototypes tie exactly
+        saw.recruit(p)
+    near = walk[rng.integers(0, n, 60)] + rng.normal(0.0, 0.01, (60, dims))
+    queries = np.vstack([near, walk[:10], rng.random((20, dims)), rng.random((10, dims)) * 3 - 1])
+    for k in (1, 5, 24):
+        for q in queries:
+            index, distance = nearest_k(saw, q, k)
+            ref_index, ref_distance = scan_k(saw.prototypes, q, k)
+            assert index.tolist() == ref_index.tolist()
+            np.testing.assert_allclose(distance, ref_distance, rtol=0, atol=1e-12)
+
+
+def test_k_nearest_of_a_small_or_empty_layer_is_all_of_it():
+    saw = SAW(2)
+    assert nearest_k(saw, [0.1, 0.1], 3)[0].tolist() == []
+    for p in ([0.0, 0.0], [1.0, 1.0]):
+        saw.recruit(p)
+    index, distance = nearest_k(saw, [0.9, 0.9], 5)
+    assert index.tolist() == [1, 0] and distance == pytest.approx([0.2, 1.8])

@@ -91,6 +91,12 @@ def _shell_tables(g):
     return tables
 
 
+def _k_smallest(index, distance, k):
+    """Return the ``k`` smallest of ``distance`` with their ``index``, ties to the lower index."""
+    order = np.lexsort((index, distance))[:k]
+    return index[order], distance[order]
+
+
 class _Grid:
     """
     The hash of cells behind a :class:`SAW` (see the module's docstring).
@@ -302,6 +308,40 @@ class _Grid:
             return k, best
         return self._descend(w, e, np.array(z), best, k)
 
+    def nearest_k(self, w, e, k):
+        """
+        Return the ``k`` prototypes nearest to ``e`` (L1) found within the shells.
+
+        :return: ``(indices, distances)`` sorted by distance then index, or None when
+            the shells cannot prove them the nearest (an input far from the
+            prototypes: the caller scans them all).
+        """
+        start = self.start(e)
+        if start is None:
+            return None
+        z, q, base, cand = start
+        h = self.h
+        get = self.cells.get
+        f = np.array(z) - q
+        found = list(cand)
+        kth = np.inf
+        for s in range(_SHELLS + 1):
+            if s * h > kth:
+                break
+            key_off, lb_base, lb_slope = self.tables[s]
+            near = (lb_base + lb_slope @ f) * h <= kth
+            if s == 0:
+                near[self.centre_row] = False  # the own cell, taken above
+            keys = (key_off[near] + base).tolist()
+            found.extend(itertools.chain.from_iterable(filter(None, map(get, keys))))
+            if len(found) >= k:
+                d = np.abs(w[found] - e).sum(axis=1)
+                kth = float(np.partition(d, k - 1)[k - 1])
+        else:
+            if kth == np.inf or (_SHELLS + 1) * h <= kth:
+                return None
+        return _k_smallest(np.array(found, dtype=np.int64), np.abs(w[found] - e).sum(axis=1), k)
+
     @staticmethod
     def _closest(w, e, cand, best, k):
         """Fold the candidates ``cand`` (indices) into ``(best, k)``, ties to the oldest."""
@@ -496,6 +536,30 @@ class SAW:
             best = np.where(better, dj, best)
             k = np.where(better, lo + j, k)
         return k, 1.0 - best / self.n_inputs
+
+
+def nearest_k(layer, e, k):
+    """
+    Return the ``k`` prototypes of ``layer`` nearest to ``e`` (L1), nearest first.
+
+    Exact: ties go to the oldest prototype, as the winner search's do. The grid's
+    shells answer an input among the prototypes; any other is scanned in full.
+
+    :param layer: a :class:`SAW`.
+    :param e: input, shape ``(n_inputs,)``.
+    :param k: how many (fewer when the layer holds fewer).
+    :return: ``(indices, distances)``, each ``(min(k, len(layer)),)``.
+    """
+    e = np.asarray(e, dtype=float).reshape(layer.n_inputs)
+    k = min(int(k), len(layer))
+    w = layer._w[:len(layer)]
+    if k <= 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    if layer._grid is not None:
+        found = layer._grid.nearest_k(w, e, k)
+        if found is not None:
+            return found
+    return _k_smallest(np.arange(len(w)), np.abs(w - e).sum(axis=1), k)
 
 
 def winners_at(layers, e):
