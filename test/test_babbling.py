@@ -12,9 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Random motor babbling: limits, holds, what the learners see at a limit, determinism."""
+"""Motor babbling: limits, holds, what the learners see at a limit, goals, determinism."""
 
-from katana_sm.core.babbling import BabblingConfig, RandomBabbling
+from katana_sm.core.babbling import (BabblingConfig, exploration_generator, GoalBabbling,
+                                     RandomBabbling)
+from katana_sm.core.body import step_toward
 from katana_sm.core.config import ConfigError, override
 from katana_sm.core.katana import JOINT_HIGH, JOINT_LOW, KatanaArm
 from katana_sm.core.space import SensorimotorSpace
@@ -99,3 +101,51 @@ def test_bad_babbling_parameters_name_the_parameter():
         override(BabblingConfig(), {'limit': 'wrap'})
     with pytest.raises(TypeError, match='Generator'):
         RandomBabbling(KatanaArm().space, 0)
+
+
+class _Seeker:
+    """A policy that steps each joint straight toward a posture of the goal's hand."""
+
+    def __init__(self, arm):
+        self.arm = arm
+
+    def __call__(self, theta, x_hand, x_target):
+        goal, ok = self.arm.inverse(x_target, near=theta, n_orientations=90)
+        return step_toward(goal if ok else theta, theta, self.arm.space.step)
+
+
+def test_goal_babbling_goes_home_between_goals_and_ends_a_goal_once_reached():
+    arm = KatanaArm()
+    config = BabblingConfig(mode='goal', goal_every=400, goal_noise=0.0, goal_home=True,
+                            goal_tolerance_m=0.002)
+    babbler = GoalBabbling(arm, np.random.default_rng(3), config, _Seeker(arm))
+    theta = arm.mid_posture()
+    at_home = []
+    for step in range(3000):
+        if np.allclose(theta, arm.mid_posture(), atol=0.006):
+            at_home.append(step)
+        theta = arm.step(theta, babbler.command(theta))
+    # Goals reached well before goal_every, each followed by the trip home.
+    assert babbler.goals >= 5 and babbler.reached >= babbler.goals - 1
+    visits = np.flatnonzero(np.diff(at_home) > 1)
+    assert len(visits) >= babbler.goals - 2
+
+
+def test_goal_babbling_without_home_or_tolerance_spends_goal_every_steps_on_each_goal():
+    arm = KatanaArm()
+    config = BabblingConfig(mode='goal', goal_every=50, goal_noise=0.0)
+    babbler = GoalBabbling(arm, np.random.default_rng(3), config, _Seeker(arm))
+    theta = arm.mid_posture()
+    for _ in range(500):
+        theta = arm.step(theta, babbler.command(theta))
+    assert babbler.goals == 10 and babbler.reached == 0
+
+
+def test_each_models_exploration_has_its_own_stream_apart_from_the_babblings():
+    draws = {name: exploration_generator(5, name).random(4) for name in ('AS', 'DSM')}
+    shared = np.random.default_rng(np.random.SeedSequence(5).spawn(3)[0]).random(4)
+    assert not np.array_equal(draws['AS'], draws['DSM'])
+    assert not np.array_equal(draws['DSM'], shared)
+    np.testing.assert_array_equal(draws['AS'], exploration_generator(5, 'AS').random(4))
+    with pytest.raises(ConfigError, match='goal_models'):
+        BabblingConfig(goal_models=('RL',))

@@ -15,8 +15,10 @@
 """The three strategies as SPEC reads them: learning, acting, and their options."""
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
-from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
+from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor, local_linear_laws
+from katana_sm.core.katana import KatanaArm
 from katana_sm.core.models import build_model
+from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
 from katana_sm.core.toy import ToyArm
 import numpy as np
@@ -165,6 +167,92 @@ def test_dsm_adaptive_magnitude_does_not_overshoot():
     assert command[0] == pytest.approx(0.001 / 0.005)
 
 
+def test_dsm_count_schedule_averages_a_new_laws_samples_then_tracks_at_the_rate():
+    body = ToyArm()
+    config = DSMConfig(vigilance=0.5, lms_rate=0.05, lms_schedule='count')
+    model = DynamicSensoryMotor(body.space, config)
+    # One law of 0, as if just recruited from a still sample; the vigilance is too
+    # wide for the moves below to recruit another.
+    model.layers[0].recruit(np.array([0.0]))
+    model._laws[0].append(np.array([0.0]))
+    model._counts[0].append(1.0)
+    moves = [0.010, 0.020, 0.030, 0.040]
+    theta, x = np.zeros(1), np.zeros(1)
+    for move in moves:
+        model.learn(theta, [1.0], x)
+        x = x + move
+    model.learn(theta, [1.0], x)
+    # LMS steps at 1/2, 1/3, 1/4, 1/5: the law is the mean of every sample it saw.
+    assert model.n_neurons == 1
+    assert model.laws(0)[0, 0] == pytest.approx(np.mean([0.0] + moves))
+    # The counts are part of the checkpoint.
+    again = DynamicSensoryMotor.from_state_dict(model.state_dict())
+    assert again._counts[0].array[0, 0] == 5.0
+    # Past 1 / lms_rate samples a law tracks at lms_rate.
+    for _ in range(40):
+        model.learn(theta, [1.0], x)
+        x = x + 0.05
+    assert model.laws(0)[0, 0] == pytest.approx(0.05, abs=0.01)
+
+
+def test_dsm_local_linear_laws_read_a_linear_field_exactly_between_and_beyond_prototypes():
+    rng = np.random.default_rng(2)
+    protos = rng.random((1, 30, 2))
+    slope = np.array([[0.3, -0.2], [0.1, 0.4]])
+    laws = 0.5 + protos @ slope
+    for query in (np.array([[0.5, 0.5]]), np.array([[1.2, -0.1]])):
+        dist = np.abs(protos - query[:, None, :]).sum(axis=2)
+        fit = local_linear_laws(protos, laws, dist, query, bandwidth=1.5, ridge=0.0)
+        np.testing.assert_allclose(fit, 0.5 + query @ slope, atol=1e-9)
+    # Padding (NaN distances) is ignored; a row of padding alone gives zeros.
+    padded = np.concatenate([protos, np.full((1, 5, 2), 7.0)], axis=1)
+    dist = np.concatenate([np.abs(protos - 0.5).sum(axis=2), np.full((1, 5), np.nan)], axis=1)
+    padded_laws = np.concatenate([laws, np.full((1, 5, 2), 9.0)], axis=1)
+    np.testing.assert_allclose(
+        local_linear_laws(padded, padded_laws, dist, np.full((1, 2), 0.5), 1.5, 0.0),
+        0.5 + np.array([[0.5, 0.5]]) @ slope, atol=1e-9)
+    assert np.all(local_linear_laws(padded, padded_laws, np.full((1, 35), np.nan),
+                                    np.full((1, 2), 0.5), 1.5, 0.0) == 0.0)
+
+
+def test_dsm_local_linear_laws_are_nearer_the_true_jacobian_than_the_winners():
+    # The true law at 2000 scattered prototypes per layer, so that what is measured
+    # is how the laws are read between them, not how they were learned.
+    arm = KatanaArm()
+    rng = np.random.default_rng(0)
+    winner = DynamicSensoryMotor(arm.space, DSMConfig(vigilance=0.003))
+    for i, layer in enumerate(winner.layers):
+        prototypes = rng.random((2000, 4))
+        for p in prototypes:
+            layer.recruit(p)
+        winner._laws[i].load(arm.jacobian(arm.space.denormalise_joints(prototypes))[:, :, i]
+                             * arm.space.step / arm.space.sensor_scale)
+        winner._counts[i].load(np.ones((2000, 1)))
+    fitted = DynamicSensoryMotor.from_state_dict(winner.state_dict())
+    fitted.config = DSMConfig(vigilance=0.003, interpolation='local_linear')
+    probes = arm.space.denormalise_joints(rng.random((60, 4)))
+
+    def error(model):
+        return np.mean([np.linalg.norm(model.jacobian(t) - arm.jacobian(t)) /
+                        np.linalg.norm(arm.jacobian(t)) for t in probes])
+    assert error(fitted) < 0.8 * error(winner)
+
+
+def test_nearest_inverse_remembers_every_sample_and_goes_to_the_nearest_posture(linear_body):
+    model = NearestInverse(linear_body.space)
+    for theta in ([0.1, 0.2], [-0.4, 0.3], [0.3, -0.3]):
+        model.learn(np.array(theta), np.zeros(2), linear_body.forward(np.array(theta)))
+    assert model.n_neurons == 3
+    target = linear_body.forward(np.array([-0.39, 0.31]))
+    np.testing.assert_allclose(model.goals(target)[0], [-0.4, 0.3])
+    theta = linear_body.mid_posture()
+    command = model.act(theta, linear_body.forward(theta), target)
+    np.testing.assert_allclose(command, np.clip((np.array([-0.4, 0.3]) - theta)
+                                                / linear_body.space.step, -1, 1))
+    again = NearestInverse.from_state_dict(model.state_dict())
+    np.testing.assert_array_equal(again.goals(target), model.goals(target))
+
+
 def test_rl_same_seed_same_commands():
     body = ToyArm()
     runs = []
@@ -203,10 +291,11 @@ def test_rl_requires_a_generator():
         ReinforcementStrategy(ToyArm().space, rng=np.random.RandomState(0))
 
 
-def test_build_model_knows_the_three_strategies_and_rejects_others():
+def test_build_model_knows_the_three_strategies_and_the_reference_and_rejects_others():
     space = ToyArm().space
     assert build_model('AS', space).name == 'AS'
     assert build_model('DSM', space).name == 'DSM'
     assert build_model('RL', space, rng=np.random.default_rng(0)).name == 'RL'
+    assert build_model('NN', space).name == 'NN'
     with pytest.raises(ValueError, match='unknown model'):
         build_model('SVM', space)

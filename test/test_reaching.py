@@ -19,11 +19,12 @@ from katana_sm.core.babbling import RandomBabbling
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
 from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, KatanaArm, SHOULDER_M
 from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
+from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.oracle import Oracle, OracleConfig
 from katana_sm.core.reaching import (ASBatch, batch_policy, DSMBatch, LoopPolicy,
-                                     make_continuous_task, make_static_task, OracleBatch,
-                                     RLBatch, run_continuous, run_continuous_batch, run_static,
-                                     run_static_batch, scale_points)
+                                     make_continuous_task, make_static_task, NNBatch,
+                                     OracleBatch, RLBatch, run_continuous, run_continuous_batch,
+                                     run_static, run_static_batch, scale_points, StaticTask)
 from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
 import numpy as np
 import pytest
@@ -121,7 +122,9 @@ def same(a, b):
 
 
 @pytest.mark.parametrize('dsm_config', [
-    {}, {'select': 'exhaustive'}, {'respect_limits': True}])
+    {}, {'select': 'exhaustive'}, {'respect_limits': True},
+    {'interpolation': 'local_linear', 'select': 'exhaustive', 'magnitude': 'adaptive'},
+    {'interpolation': 'local_linear', 'neighbours': 5, 'bandwidth': 0.7}])
 def test_batched_runs_give_exactly_the_models_own_errors(arm, learned, short_task, dsm_config):
     as_model, dsm = learned[-1]
     dsm = DynamicSensoryMotor.from_state_dict(dsm.state_dict())
@@ -151,6 +154,47 @@ def test_static_batch_matches_target_by_target_runs(arm, learned):
     same(batched, run_static(dsm, arm, task))
     oracle = Oracle(arm)
     same(run_static_batch(OracleBatch(oracle, 6), arm, task), run_static(oracle, arm, task))
+
+
+def test_fitted_laws_of_the_batch_equal_the_models_own_at_every_snapshot(arm, learned):
+    # local_linear: the batch's cached neighbour lists must give the model's own fit.
+    models = []
+    for _, dsm in learned:
+        model = DynamicSensoryMotor.from_state_dict(dsm.state_dict())
+        model.config = DSMConfig(vigilance=0.005, interpolation='local_linear')
+        models.append(model)
+    policy = DSMBatch(models, np.repeat(np.arange(3), 40))
+    rng = np.random.default_rng(8)
+    theta = arm.clamp(arm.mid_posture() + rng.normal(0.0, 0.4, (120, arm.n_joints)))
+    for _ in range(3):
+        moves = policy._fitted_moves(np.arange(120), arm.space.normalise_joints(theta))
+        for j in range(0, 120, 7):
+            own = models[j // 40].laws_at(arm.space.normalise_joints(theta[j]))
+            np.testing.assert_allclose(moves[j], own * arm.space.sensor_scale, rtol=1e-12,
+                                       atol=1e-15)
+        theta = arm.step(theta, rng.integers(-1, 2, theta.shape))
+    assert policy.searches < 3 * 120 * arm.n_joints  # most steps reuse the lists
+
+
+def test_nearest_inverse_batch_acts_as_the_model_and_reaches_remembered_hands(arm, learned):
+    reference = NearestInverse(arm.space)
+    babbler = RandomBabbling(arm.space, np.random.default_rng(3))
+    theta = arm.mid_posture()
+    visited = []
+    for _ in range(2000):
+        command = babbler.command(theta)
+        reference.learn(theta, command, arm.forward(theta))
+        visited.append(theta)
+        theta = arm.step(theta, command)
+    # Targets at remembered hands: it goes to their postures and ends on them.
+    postures = np.array(visited[::400])
+    task = StaticTask(arm.forward(postures), postures, arm.mid_posture(), 300)
+    errors = run_static_batch(batch_policy([reference], np.zeros(5, dtype=int)), arm, task)
+    assert np.all(errors < 1e-9)
+    same(errors, run_static(reference, arm, task))
+    other = make_static_task(arm, np.random.default_rng(4), n_targets=6, max_steps=80)
+    same(run_static_batch(NNBatch([reference], np.zeros(6, dtype=int)), arm, other),
+         run_static(reference, arm, other))
 
 
 def test_rl_batch_arms_draw_and_adapt_as_separate_models(arm, short_task):

@@ -33,13 +33,19 @@ decides what the learners see there:
 instead: every ``goal_every`` steps the hand position of a uniform random
 posture, reached with a model's own action selection (the learner itself),
 each joint's command replaced by the random babbling's with probability
-``goal_noise``. The step budget is the same; only where the steps go changes.
+``goal_noise``. With ``goal_home`` the arm goes back to its rest posture (the
+mid-range one) after each goal, moving its joints straight there, as in Rolf
+and Steil's goal babbling, so every goal is sought from the same place;
+``goal_tolerance_m`` ends a goal as soon as the hand is that near. The step
+budget is the same; only where the steps go changes.
 
 All randomness comes from one seeded ``numpy.random.Generator``.
 """
 
 import dataclasses
+import typing
 
+from katana_sm.core.body import step_toward
 from katana_sm.core.config import check, check_choice, check_range
 import numpy as np
 
@@ -58,6 +64,11 @@ class BabblingConfig:
     :param goal_every: steps spent on each goal (``goal`` only).
     :param goal_noise: probability that a joint's command is the random babbling's
         instead of the model's (``goal`` only).
+    :param goal_home: go back to the rest posture after each goal (``goal`` only).
+    :param goal_tolerance_m: a goal ends early once the hand is within this distance
+        of it (world units; 0 = never, ``goal`` only).
+    :param goal_models: the learners that seek goals with their own actions (``goal``
+        only); the others learn from the random babbling.
     """
 
     hold_min: int = 1
@@ -67,6 +78,9 @@ class BabblingConfig:
     mode: str = 'random'
     goal_every: int = 300
     goal_noise: float = 0.2
+    goal_home: bool = False
+    goal_tolerance_m: float = 0.0
+    goal_models: typing.Tuple[str, ...] = ('AS', 'DSM')
 
     def __post_init__(self):
         check_range('hold_min', self.hold_min, 1, 1_000_000)
@@ -78,8 +92,24 @@ class BabblingConfig:
         check_choice('mode', self.mode, ('random', 'goal'))
         check_range('goal_every', self.goal_every, 1, 1_000_000)
         check_range('goal_noise', self.goal_noise, 0.0, 1.0)
+        check_choice('goal_home', self.goal_home, (True, False))
+        check_range('goal_tolerance_m', self.goal_tolerance_m, 0.0, 10.0)
+        for name in self.goal_models:
+            check_choice('goal_models', name, tuple(EXPLORATION_STREAMS))
         for name in ('hold_min', 'hold_max', 'dwell', 'goal_every'):
             check(name, isinstance(getattr(self, name), int), 'must be an integer')
+
+
+#: Which of the streams ``numpy.random.SeedSequence(seed).spawn(5)`` each model's own
+#: exploration draws from (``mode='goal'``): streams 3 and 4, which no other piece uses
+#: (0 is the random babbling's, 1 and 2 the tasks'). The harness and the nodes agree.
+EXPLORATION_STREAMS = {'AS': 3, 'DSM': 4}
+
+
+def exploration_generator(seed, model_name):
+    """Return the generator of ``model_name``'s own exploration for run seed ``seed``."""
+    stream = np.random.SeedSequence(seed).spawn(5)[EXPLORATION_STREAMS[model_name]]
+    return np.random.default_rng(stream)
 
 
 class RandomBabbling:
@@ -173,9 +203,10 @@ class GoalBabbling:
     :param config: a :class:`BabblingConfig` (``goal_every``, ``goal_noise`` and the
         random babbling's own parameters).
     :param policy: ``policy(theta, x_hand, x_target) -> command``, e.g. a model's ``act``.
+    :param home: the rest posture of ``goal_home`` (default the body's mid-range one).
     """
 
-    def __init__(self, body, rng, config, policy):
+    def __init__(self, body, rng, config, policy, home=None):
         if not isinstance(rng, np.random.Generator):
             raise TypeError('rng must be a numpy.random.Generator')
         self.config = config if config is not None else BabblingConfig(mode='goal')
@@ -185,8 +216,12 @@ class GoalBabbling:
         self.random = RandomBabbling(body.space, rng, self.config)
         self.goal = None
         self._on_goal = 0
+        self.home = np.asarray(body.mid_posture() if home is None else home, dtype=float)
+        self._homing = False
         #: Goals drawn so far.
         self.goals = 0
+        #: Goals the hand came within ``goal_tolerance_m`` of.
+        self.reached = 0
 
     @property
     def blocked_steps(self):
@@ -199,14 +234,35 @@ class GoalBabbling:
     def command(self, theta):
         """Return the next command for posture ``theta`` (shape ``(n,)``)."""
         space = self.body.space
-        if self.goal is None or self._on_goal >= self.config.goal_every:
+        cfg = self.config
+        theta = np.asarray(theta, dtype=float)
+        x_hand = self.body.forward(theta)
+        if self.goal is not None and cfg.goal_tolerance_m > 0.0 and not self._homing and \
+                np.linalg.norm(x_hand - self.goal) <= cfg.goal_tolerance_m:
+            self.reached += 1
+            self._end_goal()
+        elif self.goal is not None and self._on_goal >= cfg.goal_every and not self._homing:
+            self._end_goal()
+        if self._homing:
+            # Straight back to the rest posture, joint by joint, the last step a fraction.
+            to_home = step_toward(self.home, theta, space.step)
+            if np.any(np.abs(to_home) >= 0.5):
+                return to_home
+            self._homing = False
+            self.goal = None
+        if self.goal is None:
             posture = self.rng.uniform(space.joint_low, space.joint_high)
             self.goal = self.body.forward(posture)
             self._on_goal = 0
             self.goals += 1
         self._on_goal += 1
-        theta = np.asarray(theta, dtype=float)
-        wanted = np.asarray(self.policy(theta, self.body.forward(theta), self.goal), dtype=float)
+        wanted = np.asarray(self.policy(theta, x_hand, self.goal), dtype=float)
         noise = self.random.command(theta)
         replace = self.rng.random(space.n_joints) < self.config.goal_noise
         return np.where(replace, noise, wanted)
+
+    def _end_goal(self):
+        if self.config.goal_home:
+            self._homing = True
+        else:
+            self.goal = None

@@ -62,3 +62,15 @@ class Body:
     def mid_posture(self):
         """Return the mid-range posture, shape ``(n,)``."""
         return 0.5 * (np.asarray(self.space.joint_low) + np.asarray(self.space.joint_high))
+
+
+def step_toward(goal, theta, step):
+    """
+    Return the command that moves each joint straight toward ``goal``, one step at most.
+
+    :param goal: goal postures (world units), ``(..., n)``; NaN: keep still.
+    :param theta: current postures, ``(..., n)``.
+    :param step: joint displacement of a command of 1.
+    :return: commands in [-1, 1], the last step toward the goal a fraction.
+    """
+    return np.clip(np.nan_to_num((np.asarray(goal) - np.asarray(theta)) / step), -1.0, 1.0)

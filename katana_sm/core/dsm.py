@@ -30,9 +30,9 @@ Two parts that never mix:
 
 import dataclasses
 
-from katana_sm.core.config import check_choice, check_range
+from katana_sm.core.config import check, check_choice, check_range
 from katana_sm.core.model import Model
-from katana_sm.core.saw import Rows, SAW, winners_at
+from katana_sm.core.saw import nearest_k, Rows, SAW, winners_at
 from katana_sm.core.selection import (all_commands, choose_commands, choose_one_jointwise,
                                       limit_checker, negative_distance)
 import numpy as np
@@ -56,6 +56,20 @@ class DSMConfig:
     :param magnitude: ``fixed`` commands of +-1; ``adaptive`` scores each candidate
         at the fraction of a step that brings the predicted hand nearest the target,
         and commands that fraction (an extension, off by default).
+    :param lms_schedule: ``constant`` (the paper's: every LMS step at ``lms_rate``) or
+        ``count`` (an extension: a law's ``j``-th LMS step has rate
+        ``max(lms_rate, 1 / (j + 1))``, so a new law first averages what it sees,
+        then tracks at ``lms_rate``).
+    :param interpolation: how the laws at a posture are read when acting: ``winner``
+        (the paper's: each layer's winner, a piecewise-constant Jacobian) or
+        ``local_linear`` (an extension: a weighted linear fit over the
+        ``neighbours`` nearest prototypes' laws, read at the posture, so laws blend
+        between prototypes and extend a little beyond them). Learning always uses
+        the winners.
+    :param neighbours: prototypes per layer in the ``local_linear`` fit.
+    :param bandwidth: width of its gaussian weights, in units of the distance to the
+        farthest of those neighbours.
+    :param ridge: ridge penalty on the fit's slopes (normalised joint units).
     """
 
     vigilance: float = 0.1
@@ -64,6 +78,11 @@ class DSMConfig:
     select: str = 'jointwise'
     respect_limits: bool = False
     magnitude: str = 'fixed'
+    lms_schedule: str = 'constant'
+    interpolation: str = 'winner'
+    neighbours: int = 24
+    bandwidth: float = 1.5
+    ridge: float = 0.01
 
     def __post_init__(self):
         check_range('vigilance', self.vigilance, 0.0, 1.0, low_open=True)
@@ -71,6 +90,42 @@ class DSMConfig:
         check_choice('prediction', self.prediction, ('open_loop', 'one_step'))
         check_choice('select', self.select, ('jointwise', 'exhaustive'))
         check_choice('magnitude', self.magnitude, ('fixed', 'adaptive'))
+        check_choice('lms_schedule', self.lms_schedule, ('constant', 'count'))
+        check_choice('interpolation', self.interpolation, ('winner', 'local_linear'))
+        check_range('neighbours', self.neighbours, 1, 4096)
+        check('neighbours', isinstance(self.neighbours, int), 'must be an integer')
+        check_range('bandwidth', self.bandwidth, 0.0, 100.0, low_open=True)
+        check_range('ridge', self.ridge, 0.0, 1e6)
+
+
+def local_linear_laws(prototypes, laws, distances, query, bandwidth, ridge):
+    """
+    Fit each layer's laws around a posture and read the fit there (``local_linear``).
+
+    For each row ``b``: weights ``exp(-(d / (bandwidth * d_max))^2)`` over the given
+    neighbours, a weighted least-squares fit of ``law = a + G (p - query)`` with a
+    ridge on ``G``; the result is ``a``. Rows whose distances are all NaN (padding)
+    get zero weight; a row with no neighbour gives zeros.
+
+    :param prototypes: neighbours' prototypes, ``(b, k, n)`` (normalised joints).
+    :param laws: their laws, ``(b, k, m)``.
+    :param distances: their L1 distances to ``query``, ``(b, k)``; NaN pads.
+    :param query: the posture, ``(b, n)``.
+    :param bandwidth: kernel width relative to the farthest neighbour's distance.
+    :param ridge: penalty on the slopes.
+    :return: laws at the query, ``(b, m)``.
+    """
+    b, k, n = prototypes.shape
+    valid = ~np.isnan(distances)
+    d = np.where(valid, distances, 0.0)
+    width = np.maximum(d.max(axis=1, keepdims=True), 1e-9) * bandwidth
+    w = np.where(valid, np.exp(-(d / width) ** 2), 0.0)
+    design = np.concatenate([np.ones((b, k, 1)), prototypes - query[:, None, :]], axis=2)
+    weighted = np.swapaxes(design, 1, 2) * w[:, None, :]  # (b, n + 1, k)
+    penalty = np.diag(np.r_[0.0, np.full(n, ridge)]) + 1e-12 * np.eye(n + 1)
+    normal = weighted @ design + penalty
+    fit = np.linalg.solve(normal, weighted @ np.where(valid[..., None], laws, 0.0))
+    return np.where(valid.any(axis=1)[:, None], fit[:, 0, :], 0.0)
 
 
 class DynamicSensoryMotor(Model):
@@ -92,6 +147,8 @@ class DynamicSensoryMotor(Model):
         n, m = space.n_joints, space.n_sensors
         self.layers = [SAW(n) for _ in range(n)]
         self._laws = [Rows(m) for _ in range(n)]
+        # Samples each law has averaged (1 at recruitment), for lms_schedule=count.
+        self._counts = [Rows(1) for _ in range(n)]
         self.reward = reward if reward is not None else negative_distance
         self._combos = all_commands(n)
         self.reset()
@@ -127,6 +184,27 @@ class DynamicSensoryMotor(Model):
                 ks[i] = k
         return out, ks
 
+    def laws_at(self, theta_n):
+        """
+        Return each layer's law at ``theta_n`` as acting reads it (``interpolation``).
+
+        :param theta_n: normalised posture, ``(n,)``.
+        :return: ``(n, m)``, normalised sensor units per unit command.
+        """
+        if self.config.interpolation == 'winner':
+            return self._winner_laws(theta_n)[0]
+        n, m, k = self.space.n_joints, self.space.n_sensors, self.config.neighbours
+        protos = np.zeros((n, k, n))
+        laws = np.zeros((n, k, m))
+        dist = np.full((n, k), np.nan)
+        for i, layer in enumerate(self.layers):
+            index, d = nearest_k(layer, theta_n, k)
+            protos[i, :len(index)] = layer.prototypes[index]
+            laws[i, :len(index)] = self._laws[i].array[index]
+            dist[i, :len(index)] = d
+        return local_linear_laws(protos, laws, dist, np.broadcast_to(theta_n, (n, n)),
+                                 self.config.bandwidth, self.config.ridge)
+
     def law_at(self, thetas, joint):
         """
         Return the learned law of ``joint`` at many postures (paper fig. 5).
@@ -143,13 +221,13 @@ class DynamicSensoryMotor(Model):
         return out * self.space.sensor_scale
 
     def jacobian(self, theta):
-        """Return the learned Jacobian at ``theta``, world units (m per rad), ``(m, n)``."""
-        laws, _ = self._winner_laws(self.space.normalise_joints(theta))
+        """Return the Jacobian the model acts with at ``theta`` (m per rad), ``(m, n)``."""
+        laws = self.laws_at(self.space.normalise_joints(theta))
         return (laws * self.space.sensor_scale).T / self.space.step
 
     def predict(self, theta, theta_dot):
         """Return the predicted sensor variation (world units) for one command (eq. 16)."""
-        laws, _ = self._winner_laws(self.space.normalise_joints(theta))
+        laws = self.laws_at(self.space.normalise_joints(theta))
         return (laws.T @ np.asarray(theta_dot, dtype=float)) * self.space.sensor_scale
 
     # -- learning (the SLE) -----------------------------------------------------------
@@ -181,11 +259,16 @@ class DynamicSensoryMotor(Model):
             if moved.size:
                 self._recruit(p_theta, p_command, moved, laws, x_dot)
             self._x_pred = x_n.copy()
-        elif moved.size and self.config.lms_rate > 0.0:
+        elif moved.size and (self.config.lms_rate > 0.0 or self.config.lms_schedule == 'count'):
             error = x_dot - x_dot_pred
+            rate = self.config.lms_rate
             for i in moved:
                 if ks[i] >= 0:
-                    self._laws[i].array[ks[i]] += self.config.lms_rate * error * p_command[i]
+                    if self.config.lms_schedule == 'count':
+                        counts = self._counts[i].array
+                        counts[ks[i]] += 1.0
+                        rate = max(self.config.lms_rate, 1.0 / counts[ks[i], 0])
+                    self._laws[i].array[ks[i]] += rate * error * p_command[i]
 
     def _recruit(self, theta_n, command, moved, laws, x_dot):
         # The new neurons start from the previous winners' laws, then one normalised
@@ -197,15 +280,15 @@ class DynamicSensoryMotor(Model):
         for i, law in zip(moved, new):
             self.layers[i].recruit(theta_n)
             self._laws[i].append(law)
+            self._counts[i].append(1.0)
         self.last_recruited = tuple(int(i) for i in moved)
 
     # -- action selection by simulation ---------------------------------------------
 
     def act(self, theta, x_hand, x_target):
         theta_n = self.space.normalise_joints(theta)
-        laws, _ = self._winner_laws(theta_n)
         # eq. 21: the hand move each joint's command of +1 predicts here (world units)
-        moves = laws * self.space.sensor_scale
+        moves = self.laws_at(theta_n) * self.space.sensor_scale
         if (self.config.select == 'jointwise' and self.config.magnitude == 'fixed' and
                 not self.config.respect_limits and self.reward is negative_distance):
             return np.array(choose_one_jointwise(moves.tolist(), x_hand, x_target))
@@ -226,6 +309,7 @@ class DynamicSensoryMotor(Model):
         for i, layer in enumerate(self.layers):
             state[f'layer{i}/prototypes'] = layer.prototypes.copy()
             state[f'layer{i}/laws'] = self._laws[i].array.copy()
+            state[f'layer{i}/counts'] = self._counts[i].array[:, 0].copy()
         if self._prev is not None:
             state['stream/theta'], state['stream/command'], state['stream/x'] = self._prev
             state['stream/x_pred'] = self._x_pred
@@ -242,8 +326,14 @@ class DynamicSensoryMotor(Model):
             if laws.shape != (len(protos), m):
                 raise ValueError(f'layer{i}/laws has shape {laws.shape}, '
                                  f'expected ({len(protos)}, {m})')
+            # Checkpoints written before lms_schedule existed hold no counts.
+            counts = np.asarray(state.get(f'layer{i}/counts', np.ones(len(protos))), dtype=float)
+            if counts.shape != (len(protos),):
+                raise ValueError(f'layer{i}/counts has shape {counts.shape}, '
+                                 f'expected ({len(protos)},)')
             layer.load(protos)
             self._laws[i].load(laws)
+            self._counts[i].load(counts[:, None])
         if 'stream/theta' in state:
             self._prev = tuple(np.array(state[f'stream/{k}'], dtype=float)
                                for k in ('theta', 'command', 'x'))

@@ -12,12 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The three strategies by name, and one way to build any of them."""
+"""The three strategies (and the reference) by name, and one way to build any of them."""
 
 import types
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
+from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
 
 #: Model classes by the name stored in checkpoints (read-only).
@@ -25,15 +26,17 @@ MODEL_CLASSES = types.MappingProxyType({
     AbsoluteStrategy.name: AbsoluteStrategy,
     DynamicSensoryMotor.name: DynamicSensoryMotor,
     ReinforcementStrategy.name: ReinforcementStrategy,
+    NearestInverse.name: NearestInverse,
 })
 
 __all__ = ['AbsoluteStrategy', 'ASConfig', 'DSMConfig', 'DynamicSensoryMotor',
-           'MODEL_CLASSES', 'ReinforcementStrategy', 'RLConfig', 'build_model']
+           'MODEL_CLASSES', 'NearestInverse', 'ReinforcementStrategy', 'RLConfig',
+           'build_model']
 
 
 def build_model(name, space, config=None, rng=None):
     """
-    Build the model called ``name`` (``AS``, ``DSM`` or ``RL``).
+    Build the model called ``name`` (``AS``, ``DSM``, ``RL`` or the reference ``NN``).
 
     :param rng: a ``numpy.random.Generator``; required by RL, ignored by the others.
     """

@@ -38,7 +38,9 @@ a k-d tree may break differently from a scan.
 
 from katana_sm.core.absolute import AbsoluteStrategy
 from katana_sm.core.babbling import RandomBabbling
-from katana_sm.core.dsm import DynamicSensoryMotor
+from katana_sm.core.body import step_toward
+from katana_sm.core.dsm import DynamicSensoryMotor, local_linear_laws
+from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.oracle import Oracle
 from katana_sm.core.reinforcement import ReinforcementStrategy
 from katana_sm.core.selection import all_commands, choose_commands, limit_checker
@@ -355,6 +357,33 @@ class ASBatch:
         return command
 
 
+class NNBatch:
+    """
+    Batched nearest-neighbour inverse model: each arm acts as its snapshot would.
+
+    :param models: :class:`~katana_sm.core.nearest_inverse.NearestInverse` snapshots.
+    :param arms: snapshot index of each arm (default one arm per snapshot).
+    """
+
+    stateless = True
+
+    def __init__(self, models, arms=None):
+        self.models = list(models)
+        self.arms = _arm_map(len(self.models), arms)
+        self.n_arms = len(self.arms)
+        self.space = self.models[0].space
+        self._goals = None
+
+    def reset(self):
+        """Nothing to forget."""
+
+    def precompute(self, points):
+        self._goals = np.stack([m.goals(points) for m in self.models])
+
+    def act(self, arms, theta, x_hand, x_target, target_id):
+        return step_toward(self._goals[self.arms[arms], target_id], theta, self.space.step)
+
+
 class DSMBatch:
     """
     Batched DSM: each arm acts as its snapshot of a :class:`DynamicSensoryMotor` would.
@@ -365,9 +394,14 @@ class DSMBatch:
     is the winner as long as it is nearer than ``bound - a`` (triangle inequality);
     otherwise the list is built again. Exact, and most steps need no search.
 
+    With ``interpolation=local_linear`` the lists hold ``neighbours + k`` prototypes
+    and stay valid while the ``neighbours``-th nearest listed is nearer than
+    ``bound - a``; the fit is :func:`~katana_sm.core.dsm.local_linear_laws`, as
+    the model's own.
+
     :param models: DSM snapshots (not changed); they must share one config and reward.
     :param arms: snapshot index of each arm (default one arm per snapshot).
-    :param k: length of the candidate lists.
+    :param k: length of the candidate lists (beyond the neighbours of a fit).
     """
 
     stateless = True
@@ -376,13 +410,16 @@ class DSMBatch:
         self.models = list(models)
         self.arms = _arm_map(len(self.models), arms)
         self.n_arms = len(self.arms)
-        self.k = int(k)
         first = self.models[0]
         self.space = first.space
         self.config = first.config
         self.reward = first.reward
         if any(m.config != self.config for m in self.models):
             raise ValueError('all DSM snapshots must share one config')
+        self.fit = self.config.interpolation == 'local_linear'
+        # How many of the listed prototypes must be proved the nearest.
+        self.need = self.config.neighbours if self.fit else 1
+        self.k = int(k) + (self.need if self.fit else 0)
         n, m_dim = self.space.n_joints, self.space.n_sensors
         self._index = [[_Nearest(m.layers[i].prototypes) for i in range(n)]
                        for m in self.models]
@@ -395,6 +432,10 @@ class DSMBatch:
         self._laws = [np.vstack([np.vstack([m.laws(i) * self.space.sensor_scale,
                                             np.zeros((1, m_dim))]) for m in self.models])
                       for i in range(n)]
+        if self.fit:
+            # The fit reads normalised laws, as the model's own does.
+            self._laws_n = [np.vstack([np.vstack([m.laws(i), np.zeros((1, m_dim))])
+                                       for m in self.models]) for i in range(n)]
         # Prototypes with a far-away row appended for index -1 (never a winner).
         self._protos = [[np.vstack([m.layers[i].prototypes, np.full((1, n), 1e9)])
                          for i in range(n)] for m in self.models]
@@ -425,30 +466,65 @@ class DSMBatch:
             self._bound[rows, layer] = bound
             self.searches += len(rows)
 
-    def winners(self, arms, theta_n):
-        """Return the winner of every layer for arms ``arms`` at ``theta_n``, ``(b, n)``."""
+    def _nearest_listed(self, arms, theta_n):
+        """Order each list by distance then index; return ``(order, distances)``."""
         d = np.abs(self._cand_p[arms] - theta_n[:, None, None, :]).sum(axis=3)
-        best = np.argmin(d, axis=2)  # candidates are in index order: ties -> oldest
-        d_best = np.take_along_axis(d, best[..., None], axis=2)[..., 0]
+        if self.need == 1:
+            # Candidates are in index order: argmin's first of equals is the oldest.
+            return np.argmin(d, axis=2)[..., None], d
+        return np.lexsort((self._cand[arms], d), axis=-1)[..., :self.need], d
+
+    def neighbours(self, arms, theta_n):
+        """
+        Return the nearest prototypes of every layer for arms ``arms`` at ``theta_n``.
+
+        :return: ``(index, distance, order)``, ``(b, n, need)`` each, nearest first
+            (ties to the oldest); index -1 and distance NaN where a layer holds fewer;
+            ``order`` is each one's place in the arm's candidate list.
+        """
+        order, d = self._nearest_listed(arms, theta_n)
+        d_need = np.take_along_axis(d, order[..., -1:], axis=2)[..., 0]
         moved = np.abs(self._anchor[arms] - theta_n[:, None, :]).sum(axis=2)
-        stale = ~(d_best < self._bound[arms] - moved - 1e-12)
+        stale = ~(d_need < self._bound[arms] - moved - 1e-12)
         if np.any(stale):
             for i in range(self.space.n_joints):
                 rows = np.flatnonzero(stale[:, i])
                 if len(rows):
                     self._rebuild(arms[rows], i, theta_n[rows])
-            # A list built here holds the winner.
-            d = np.abs(self._cand_p[arms] - theta_n[:, None, None, :]).sum(axis=3)
-            best = np.argmin(d, axis=2)
-        return np.take_along_axis(self._cand[arms], best[..., None], axis=2)[..., 0]
+            # A list built here holds the nearest.
+            order, d = self._nearest_listed(arms, theta_n)
+        index = np.take_along_axis(self._cand[arms], order, axis=2)
+        dist = np.where(index >= 0, np.take_along_axis(d, order, axis=2), np.nan)
+        return index, dist, order
+
+    def winners(self, arms, theta_n):
+        """Return the winner of every layer for arms ``arms`` at ``theta_n``, ``(b, n)``."""
+        return self.neighbours(arms, theta_n)[0][..., 0]
+
+    def _fitted_moves(self, arms, theta_n):
+        """Return the ``local_linear`` laws (world units per unit command), ``(b, n, m)``."""
+        index, dist, order = self.neighbours(arms, theta_n)
+        protos = np.take_along_axis(self._cand_p[arms], order[..., None], axis=2)
+        snaps = self.arms[arms]
+        b, n = theta_n.shape
+        moves = np.empty((b, n, self.space.n_sensors))
+        for i in range(n):
+            rows = self._offset[snaps, i][:, None] + np.where(
+                index[:, i] >= 0, index[:, i], self._sizes[snaps, i][:, None])
+            moves[:, i] = local_linear_laws(protos[:, i], self._laws_n[i][rows], dist[:, i],
+                                            theta_n, self.config.bandwidth, self.config.ridge)
+        return moves * self.space.sensor_scale
 
     def act(self, arms, theta, x_hand, x_target, target_id):
         space = self.space
         theta_n = space.normalise_joints(theta)
-        winners = self.winners(arms, theta_n)
-        snaps = self.arms[arms]
-        rows = self._offset[snaps] + np.where(winners >= 0, winners, self._sizes[snaps])
-        moves = np.stack([law[rows[:, i]] for i, law in enumerate(self._laws)], axis=1)
+        if self.fit:
+            moves = self._fitted_moves(arms, theta_n)
+        else:
+            winners = self.winners(arms, theta_n)
+            snaps = self.arms[arms]
+            rows = self._offset[snaps] + np.where(winners >= 0, winners, self._sizes[snaps])
+            moves = np.stack([law[rows[:, i]] for i, law in enumerate(self._laws)], axis=1)
         # As DSM.act does: the hand goes through the sensor normalisation and back.
         x_world = space.normalise_sensors(x_hand) * space.sensor_scale + space.sensor_low
         allowed = None
@@ -582,6 +658,8 @@ def batch_policy(models, arms=None, rng=None, n_arms=None):
         return ASBatch(models, arms)
     if kind is DynamicSensoryMotor and all(type(m) is kind for m in models):
         return DSMBatch(models, arms)
+    if kind is NearestInverse and all(type(m) is kind for m in models):
+        return NNBatch(models, arms)
     count = n_arms if n_arms is not None else (len(arms) if arms is not None else len(models))
     if kind is ReinforcementStrategy and len(models) == 1:
         return RLBatch(first.space, first.config, rng if rng is not None else first.rng,

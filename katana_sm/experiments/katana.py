@@ -41,21 +41,24 @@ import time
 import typing
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
-from katana_sm.core.babbling import BabblingConfig, GoalBabbling, RandomBabbling
+from katana_sm.core.babbling import (BabblingConfig, exploration_generator, GoalBabbling,
+                                     RandomBabbling)
 from katana_sm.core.config import as_dict, check, check_choice, check_range, override
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
 from katana_sm.core.katana import (DEFAULT_STEP_RAD, DEFAULT_TOOL_LENGTH_M, KatanaArm,
                                    SHOULDER_M, workspace_box)
 from katana_sm.core.metrics import error_stats
+from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.oracle import Oracle, OracleConfig
 from katana_sm.core.reaching import (ASBatch, DSMBatch, make_continuous_task, make_static_task,
-                                     MEASURES, OracleBatch, RLBatch, run_continuous_batch,
+                                     MEASURES, NNBatch, OracleBatch, RLBatch, run_continuous_batch,
                                      run_static_batch, scale_points, StaticTask)
 from katana_sm.core.reinforcement import RLConfig
 import numpy as np
 
-#: The models, in report order.
-MODELS = ('AS', 'DSM', 'RL', 'oracle')
+#: The models, in report order: the paper's three, the nearest-neighbour inverse
+#: reference (learns from DSM's stream) and the oracle.
+MODELS = ('AS', 'DSM', 'RL', 'NN', 'oracle')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -283,7 +286,7 @@ def work_units(config):
         per_group = config.eval.iterations
     else:
         per_group = config.eval.static_steps
-    return config.steps + n_evals + 4 * groups * per_group
+    return config.steps + n_evals + len(MODELS) * groups * per_group
 
 
 def build_tasks(config, arm, tool_arm, rng_task, rng_static):
@@ -341,11 +344,12 @@ def _evaluate_group(config, body, task_continuous, task_static, snapshots, seed,
     out = {}
     as_models = [s['AS'] for s in snapshots]
     dsm_models = [s['DSM'] for s in snapshots]
+    nn_models = [s['NN'] for s in snapshots]
     if ev.protocol == 'continuous':
         task = task_continuous
         policies = {'AS': ASBatch(as_models), 'DSM': DSMBatch(dsm_models),
                     'RL': RLBatch(body.space, config.rl, _rl_generators(seed, snapshots)),
-                    'oracle': OracleBatch(oracle, 1)}
+                    'NN': NNBatch(nn_models), 'oracle': OracleBatch(oracle, 1)}
         for name in MODELS:
             errors = run_continuous_batch(policies[name], body, task, ev.measure)
             if name == 'oracle':  # it learns nothing: the same at every snapshot
@@ -359,7 +363,7 @@ def _evaluate_group(config, body, task_continuous, task_static, snapshots, seed,
     tiled = _tile(task, n)
     policies = {'AS': ASBatch(as_models, arms), 'DSM': DSMBatch(dsm_models, arms),
                 'RL': RLBatch(body.space, config.rl, _rl_generators(seed, snapshots), arms),
-                'oracle': OracleBatch(oracle, k)}
+                'NN': NNBatch(nn_models, arms), 'oracle': OracleBatch(oracle, k)}
     for name in MODELS:
         if name == 'oracle':
             errors = np.tile(run_static_batch(policies[name], body, task), (n, 1))
@@ -392,42 +396,57 @@ def run_seed(config, seed_index=0, progress=None):
     tasks = build_tasks(config, arm, tool_arm, rng_task, rng_static)
     as_model = AbsoluteStrategy(arm.space, config.as_)
     dsm = DynamicSensoryMotor(arm.space, config.dsm)
-    if config.babble.mode == 'goal':
-        babbling = GoalBabbling(arm, rng_babble, config.babble, dsm.act)
-    else:
-        babbling = RandomBabbling(arm.space, rng_babble, config.babble)
+    reference = NearestInverse(arm.space)
+    learners = {'AS': as_model, 'DSM': dsm, 'NN': reference}
+    # The random babbling drives every arm whose learner does not seek its own goals;
+    # as those arms stay identical, one arm serves them all. The reference learns from
+    # DSM's stream.
+    seekers = config.babble.goal_models if config.babble.mode == 'goal' else ()
+    explorers, feeds = {}, {}
+    for name in seekers:
+        explorers[name] = GoalBabbling(arm, exploration_generator(seed, name), config.babble,
+                                       learners[name].act)
+        feeds[name] = (name, 'NN') if name == 'DSM' else (name,)
+    shared = tuple(n for n in ('AS', 'DSM') if n not in seekers)
+    if shared:
+        explorers['shared'] = RandomBabbling(arm.space, rng_babble, config.babble)
+        feeds['shared'] = shared + (('NN',) if 'DSM' in shared else ())
     every = config.eval.every
     snapshots = {False: [], True: []}
 
     def snapshot(step, tool):
         snapshots[tool].append({'step': step, 'tool': tool, 'AS': _copy(as_model),
-                                'DSM': _copy(dsm)})
+                                'DSM': _copy(dsm), 'NN': _copy(reference)})
         tick()
 
     body = arm
-    theta = arm.mid_posture()
+    thetas = {key: arm.mid_posture() for key in explorers}
     tool_on = False
     for step in range(config.steps + 1):
         if config.has_tool and step == config.tool.at_step:
             snapshot(step, False)  # the last evaluation without the tool
             body, tool_on = tool_arm, True
-            if isinstance(babbling, GoalBabbling):
-                babbling.body = tool_arm
+            for explorer in explorers.values():
+                if isinstance(explorer, GoalBabbling):
+                    explorer.body = tool_arm
             # The hand jumps when the tool is taken: the sample stream is broken.
-            as_model.reset()
-            dsm.reset()
+            for model in learners.values():
+                model.reset()
             snapshot(step, True)
         elif step % every == 0 or step == config.steps:
             snapshot(step, tool_on)
         if step == config.steps:
             break
-        x = body.forward(theta)
-        command = babbling.command(theta)
-        as_model.learn(theta, command, x)
-        dsm.learn(theta, command, x)
-        theta = body.step(theta, command)
+        for key, explorer in explorers.items():
+            theta = thetas[key]
+            x = body.forward(theta)
+            command = explorer.command(theta)
+            for name in feeds[key]:
+                learners[name].learn(theta, command, x)
+            thetas[key] = body.step(theta, command)
         tick()
     babble_time = time.perf_counter() - started
+    babbling = explorers['DSM' if 'DSM' in explorers else 'shared']
     evaluations = []
     for tool in (False, True):
         group = snapshots[tool]
@@ -441,12 +460,14 @@ def run_seed(config, seed_index=0, progress=None):
             evaluations.append({
                 'step': snap['step'], 'tool': tool,
                 'neurons': {'AS': snap['AS'].n_neurons, 'DSM': snap['DSM'].n_neurons,
-                            'RL': 0, 'oracle': 0},
+                            'RL': 0, 'NN': snap['NN'].n_neurons, 'oracle': 0},
                 'errors': {name: np.asarray(errors[name][j]) for name in MODELS}})
     tick.flush()
     evaluations.sort(key=lambda e: (e['step'], e['tool']))
     return {'seed': seed, 'evaluations': evaluations, 'target_scale': tasks['scale'],
             'blocked_steps': babbling.blocked_steps, 'bounces': babbling.bounces,
+            'goals': {name: [e.goals, e.reached] for name, e in explorers.items()
+                      if isinstance(e, GoalBabbling)},
             'dsm_neurons_per_layer': dsm.neurons_per_layer,
             'babble_time_s': babble_time, 'wall_time_s': time.perf_counter() - started}
 

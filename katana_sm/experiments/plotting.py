@@ -21,7 +21,8 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 
 #: The paper's colours: red for RL, blue for AS, green for DSM.
-COLOURS = {'AS': 'tab:blue', 'DSM': 'tab:green', 'RL': 'tab:red', 'oracle': 'black',
+COLOURS = {'AS': 'tab:blue', 'DSM': 'tab:green', 'RL': 'tab:red', 'NN': 'tab:purple',
+           'oracle': 'black',
            'random walk': 'tab:gray'}
 #: Axis labels of the development figures (7 and 8), shared by the harness and the bags.
 ERROR_LABEL = 'mean reaching error (mm)'
