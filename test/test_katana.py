@@ -16,7 +16,8 @@
 
 from katana_sm.core.config import ConfigError
 from katana_sm.core.katana import (DEFAULT_TOOL_LENGTH_M, FOREARM_M, JOINT_HIGH, JOINT_LOW,
-                                   JOINT_NAMES, KatanaArm, SHOULDER_HEIGHT_M, UPPER_ARM_M,
+                                   JOINT_NAMES, KATANA_LINKS_M, KatanaArm, SHOULDER_HEIGHT_M,
+                                   UPPER_ARM_M,
                                    workspace_box, WRIST_TO_TCP_M)
 import numpy as np
 import pytest
@@ -52,9 +53,14 @@ def test_tool_lengthens_the_last_segment():
                                    SHOULDER_HEIGHT_M - WRIST_TO_TCP_M - 0.15], atol=1e-12)
 
 
+#: The Katana's geometry and two others (shoulder height, upper arm, forearm, hand; m).
+GEOMETRIES = [KATANA_LINKS_M, (0.30, 0.30, 0.25, 0.15), (0.10, 0.15, 0.20, 0.40)]
+
+
+@pytest.mark.parametrize('links', GEOMETRIES)
 @pytest.mark.parametrize('tool_length', [0.0, DEFAULT_TOOL_LENGTH_M])
-def test_jacobian_matches_finite_differences_of_forward_kinematics(tool_length):
-    arm = KatanaArm(tool_length=tool_length)
+def test_jacobian_matches_finite_differences_of_forward_kinematics(tool_length, links):
+    arm = KatanaArm(tool_length=tool_length, sensor_box=workspace_box(links=links), links=links)
     theta = random_postures(500)
     jac = arm.jacobian(theta)
     eps = 1e-6
@@ -76,8 +82,9 @@ def test_forward_and_jacobian_are_vectorised_over_leading_axes():
         arm.forward(np.zeros(3))
 
 
-def test_sensor_box_holds_the_workspace_with_and_without_tool():
-    arm = KatanaArm()
+@pytest.mark.parametrize('links', GEOMETRIES)
+def test_sensor_box_holds_the_workspace_with_and_without_tool(links):
+    arm = KatanaArm(links=links)
     tool = arm.with_tool(DEFAULT_TOOL_LENGTH_M)
     assert tool.space == arm.space
     low, high = np.array(arm.space.sensor_low), np.array(arm.space.sensor_high)
@@ -101,6 +108,16 @@ def test_an_arm_whose_tool_leaves_the_sensor_box_is_refused():
         KatanaArm(tool_length=-0.1)
 
 
+def test_another_geometry_moves_the_shoulder_and_lengthens_the_reach():
+    links = GEOMETRIES[1]
+    arm = KatanaArm(links=links)
+    assert arm.shoulder_m == (0.0, 0.0, 0.30) and arm.reach_m == pytest.approx(0.70)
+    straight_up = np.array([0.0, np.pi / 2, 0.0, 0.0])
+    np.testing.assert_allclose(arm.forward(straight_up), [0.0, 0.0, 1.0], atol=1e-12)
+    with pytest.raises(ConfigError, match='forearm_m'):
+        KatanaArm(links=(0.2, 0.2, 0.0, 0.3))
+
+
 def test_step_clamps_commands_to_the_joint_limits():
     arm = KatanaArm()
     theta = np.array(JOINT_HIGH) - 0.004
@@ -110,9 +127,11 @@ def test_step_clamps_commands_to_the_joint_limits():
     np.testing.assert_allclose(after, np.array(JOINT_LOW) + [0, 0.005, 0, 0.01])
 
 
+@pytest.mark.parametrize('links', GEOMETRIES)
 @pytest.mark.parametrize('tool_length', [0.0, DEFAULT_TOOL_LENGTH_M])
-def test_inverse_kinematics_finds_postures_within_limits_that_reach_the_point(tool_length):
-    arm = KatanaArm(tool_length=tool_length)
+def test_inverse_kinematics_finds_postures_within_limits_that_reach_the_point(
+        tool_length, links):
+    arm = KatanaArm(tool_length=tool_length, sensor_box=workspace_box(links=links), links=links)
     x = arm.forward(random_postures(100, seed=3))
     theta, ok = arm.inverse(x)
     assert ok.all()

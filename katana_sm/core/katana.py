@@ -38,6 +38,8 @@ Conventions (shared with the pybullet URDF of ``katana_sm/sim``):
       z = h + L1 sin phi2 + L2 sin phi3 + L3 sin phi4
       x = r cos theta1,  y = r sin theta1
 
+- The geometry (``h``, ``L1``, ``L2``, ``L3``) is a parameter of :class:`KatanaArm`
+  (``links``), so the same joints and limits can be tried on other bodies.
 - One command step moves a joint by ``step`` rad (default 0.01, SPEC): at a
   control period of 10 ms that is 1 rad/s, within every speed limit.
 
@@ -75,9 +77,23 @@ WRIST_TO_TCP_M = 0.3028
 DEFAULT_TOOL_LENGTH_M = 0.15
 #: Joint displacement per command step (rad).
 DEFAULT_STEP_RAD = 0.01
+#: The Katana's geometry: shoulder height, upper arm, forearm, wrist axis to TCP (m).
+KATANA_LINKS_M = (SHOULDER_HEIGHT_M, UPPER_ARM_M, FOREARM_M, WRIST_TO_TCP_M)
 
 
-def workspace_box(max_tool_length=DEFAULT_TOOL_LENGTH_M, margin=0.01):
+def check_links(links):
+    """Return ``links`` (shoulder height, three segment lengths, m) as floats, checked."""
+    names = ('base_height_m', 'upper_arm_m', 'forearm_m', 'hand_m')
+    links = tuple(float(v) for v in links)
+    if len(links) != 4:
+        raise ConfigError('links', f'expected 4 values ({", ".join(names)}), got {links!r}')
+    check_range(names[0], links[0], 0.0, 5.0)
+    for name, value in zip(names[1:], links[1:]):
+        check_range(name, value, 0.0, 5.0, low_open=True)
+    return links
+
+
+def workspace_box(max_tool_length=DEFAULT_TOOL_LENGTH_M, margin=0.01, links=KATANA_LINKS_M):
     """
     Return a box that holds every hand position of the arm with any tool up to a length.
 
@@ -88,15 +104,17 @@ def workspace_box(max_tool_length=DEFAULT_TOOL_LENGTH_M, margin=0.01):
 
     :param max_tool_length: longest tool the box must hold (m).
     :param margin: added on every side (m).
+    :param links: shoulder height and segment lengths (m), default the Katana's.
     :return: ``(low, high)``, tuples of 3 floats (m).
     """
     check_range('tool_length', max_tool_length, 0.0, 1.0)
     check_range('margin', margin, 0.0, 1.0)
-    last = WRIST_TO_TCP_M + max_tool_length
-    reach = UPPER_ARM_M + FOREARM_M + last
-    lowest = SHOULDER_HEIGHT_M + UPPER_ARM_M * np.sin(min(JOINT_LOW[1], 0.0)) - FOREARM_M - last
+    height, upper, fore, hand = check_links(links)
+    last = hand + max_tool_length
+    reach = upper + fore + last
+    lowest = height + upper * np.sin(min(JOINT_LOW[1], 0.0)) - fore - last
     low = (-reach - margin, -reach - margin, float(lowest) - margin)
-    high = (reach + margin, reach + margin, SHOULDER_HEIGHT_M + reach + margin)
+    high = (reach + margin, reach + margin, height + reach + margin)
     return low, high
 
 
@@ -126,28 +144,42 @@ class KatanaArm(Body):
     :param sensor_box: ``(low, high)`` of the sensor box (m); default
         :func:`workspace_box` for the default tool. Give the arm with and without
         its tool the same box.
+    :param links: shoulder height, upper arm, forearm and wrist-to-TCP lengths (m),
+        default the Katana's (:data:`KATANA_LINKS_M`): the same joints and limits on
+        another geometry.
     """
 
-    def __init__(self, tool_length=0.0, step=DEFAULT_STEP_RAD, sensor_box=None):
+    def __init__(self, tool_length=0.0, step=DEFAULT_STEP_RAD, sensor_box=None,
+                 links=KATANA_LINKS_M):
         check_range('tool_length', tool_length, 0.0, 1.0)
         check_range('step', step, 0.0, 0.5, low_open=True)
+        self.links = check_links(links)
+        if sensor_box is None:
+            sensor_box = workspace_box(links=self.links)
         super().__init__(katana_space(step, sensor_box))
         self.tool_length = float(tool_length)
-        self.lengths = np.array([UPPER_ARM_M, FOREARM_M, WRIST_TO_TCP_M + self.tool_length])
+        self.base_height = self.links[0]
+        self.lengths = np.array([self.links[1], self.links[2], self.links[3] + self.tool_length])
         low, high = np.array(self.space.sensor_low), np.array(self.space.sensor_high)
-        box_low, box_high = workspace_box(self.tool_length, margin=0.0)
+        box_low, box_high = workspace_box(self.tool_length, margin=0.0, links=self.links)
         if np.any(np.array(box_low) < low) or np.any(np.array(box_high) > high):
             raise ConfigError('tool_length', f'an arm with a {self.tool_length} m tool leaves '
                               f'the sensor box {tuple(low)}..{tuple(high)}; give a larger '
                               'sensor_box')
 
     def __repr__(self):
-        return f'KatanaArm(tool_length={self.tool_length}, step={self.space.step})'
+        return (f'KatanaArm(tool_length={self.tool_length}, step={self.space.step}, '
+                f'links={self.links})')
 
     def with_tool(self, tool_length):
         """Return the same arm (same space, same eyes) holding a tool of another length."""
         box = (self.space.sensor_low, self.space.sensor_high)
-        return KatanaArm(tool_length, self.space.step, box)
+        return KatanaArm(tool_length, self.space.step, box, self.links)
+
+    @property
+    def shoulder_m(self):
+        """The shoulder point (m), centre of the target scaling with a tool."""
+        return (0.0, 0.0, self.base_height)
 
     @property
     def reach_m(self):
@@ -165,7 +197,7 @@ class KatanaArm(Body):
         """Return the tool centre point for joints ``theta`` (``(..., 4)`` -> ``(..., 3)``)."""
         pan, phi = self._angles(theta)
         r = np.cos(phi) @ self.lengths
-        z = SHOULDER_HEIGHT_M + np.sin(phi) @ self.lengths
+        z = self.base_height + np.sin(phi) @ self.lengths
         return np.stack([r * np.cos(pan), r * np.sin(pan), z], axis=-1)
 
     def jacobian(self, theta):
@@ -229,7 +261,7 @@ class KatanaArm(Body):
         r = np.stack([rho, -rho], axis=1)
         # Wrist point for every pan choice and orientation: (p, 2, g).
         wr = r[:, :, None] - l3 * np.cos(phi4)
-        wz = (points[:, 2] - SHOULDER_HEIGHT_M)[:, None, None] - l3 * np.sin(phi4)
+        wz = (points[:, 2] - self.base_height)[:, None, None] - l3 * np.sin(phi4)
         cos3 = (wr ** 2 + wz ** 2 - l1 ** 2 - l2 ** 2) / (2 * l1 * l2)
         valid = (np.abs(cos3) <= 1.0) & pan_ok[:, :, None]
         elbow = np.arccos(np.clip(cos3, -1.0, 1.0))

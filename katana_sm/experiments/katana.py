@@ -45,8 +45,8 @@ from katana_sm.core.babbling import (BabblingConfig, exploration_generator, Goal
                                      RandomBabbling)
 from katana_sm.core.config import as_dict, check, check_choice, check_range, override
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
-from katana_sm.core.katana import (DEFAULT_STEP_RAD, DEFAULT_TOOL_LENGTH_M, KatanaArm,
-                                   SHOULDER_M, workspace_box)
+from katana_sm.core.katana import (check_links, DEFAULT_STEP_RAD, DEFAULT_TOOL_LENGTH_M,
+                                   KATANA_LINKS_M, KatanaArm, workspace_box)
 from katana_sm.core.metrics import error_stats
 from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.oracle import Oracle, OracleConfig
@@ -67,12 +67,31 @@ class ArmConfig:
     The simulated arm.
 
     :param step: joint displacement per command step (rad).
+    :param base_height_m: height of the shoulder axis above the base frame (m).
+    :param upper_arm_m: shoulder to elbow (m).
+    :param forearm_m: elbow to wrist pitch (m).
+    :param hand_m: wrist pitch to the tool centre point, without a tool (m).
     """
 
     step: float = DEFAULT_STEP_RAD
+    base_height_m: float = KATANA_LINKS_M[0]
+    upper_arm_m: float = KATANA_LINKS_M[1]
+    forearm_m: float = KATANA_LINKS_M[2]
+    hand_m: float = KATANA_LINKS_M[3]
 
     def __post_init__(self):
         check_range('step', self.step, 0.0, 0.5, low_open=True)
+        check_links(self.links)
+
+    @property
+    def links(self):
+        """The geometry as :class:`~katana_sm.core.katana.KatanaArm` takes it."""
+        return (self.base_height_m, self.upper_arm_m, self.forearm_m, self.hand_m)
+
+    def body(self, tool_length=0.0):
+        """Return the arm, its sensor box holding it with the longest tool of the run."""
+        box = workspace_box(max(tool_length, DEFAULT_TOOL_LENGTH_M), links=self.links)
+        return KatanaArm(0.0, self.step, box, self.links)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -304,7 +323,8 @@ def build_tasks(config, arm, tool_arm, rng_task, rng_static):
     def reachable_with_tool(point):
         # A coarse grid of orientations: a posture it finds is exact, so an accepted
         # point is reachable; a few reachable ones may be refused, which is harmless.
-        return tool_arm.inverse(scale_points(point, scale, SHOULDER_M), n_orientations=240)[1]
+        return tool_arm.inverse(scale_points(point, scale, arm.shoulder_m),
+                                n_orientations=240)[1]
     accept = reachable_with_tool if config.has_tool else None
     start = arm.mid_posture()
     explore = BabblingConfig(hold_max=ev.explore_hold_max, limit=ev.explore_limit)
@@ -314,9 +334,9 @@ def build_tasks(config, arm, tool_arm, rng_task, rng_static):
     out = {'scale': float(scale), 'continuous': task, 'static': static,
            'continuous_tool': None, 'static_tool': None}
     if config.has_tool:
-        postures, ok = tool_arm.inverse(scale_points(task.stop_targets, scale, SHOULDER_M))
+        postures, ok = tool_arm.inverse(scale_points(task.stop_targets, scale, arm.shoulder_m))
         assert ok.all(), 'accepted stops must be reachable with the tool'
-        out['continuous_tool'] = task.scaled(scale, SHOULDER_M, postures)
+        out['continuous_tool'] = task.scaled(scale, arm.shoulder_m, postures)
         out['static_tool'] = static.for_body(tool_arm)
     return out
 
@@ -390,8 +410,7 @@ def run_seed(config, seed_index=0, progress=None):
     seed = config.seed + seed_index
     streams = np.random.SeedSequence(seed).spawn(3)
     rng_babble, rng_task, rng_static = (np.random.default_rng(s) for s in streams)
-    box = workspace_box(max(config.tool.length, DEFAULT_TOOL_LENGTH_M))
-    arm = KatanaArm(0.0, config.arm.step, box)
+    arm = config.arm.body(config.tool.length)
     tool_arm = arm.with_tool(config.tool.length)
     tasks = build_tasks(config, arm, tool_arm, rng_task, rng_static)
     as_model = AbsoluteStrategy(arm.space, config.as_)

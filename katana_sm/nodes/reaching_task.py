@@ -35,7 +35,7 @@ change it also waits until every controller reports the new phase on its
 """
 
 from katana_sm.core.config import check, check_choice, check_range, ConfigError
-from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, JOINT_NAMES, KatanaArm, workspace_box
+from katana_sm.core.katana import JOINT_NAMES
 from katana_sm.experiments.katana import build_tasks, KatanaExperimentConfig
 from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_point, read_diagnostics,
                                    read_joint_positions, stamp_ns)
@@ -102,8 +102,7 @@ class ReachingTask(Node):
     def _build_tasks(self):
         config = self.config
         streams = np.random.SeedSequence(config.seed).spawn(5)
-        box = workspace_box(max(config.tool.length, DEFAULT_TOOL_LENGTH_M))
-        arm = KatanaArm(0.0, config.arm.step, box)
+        arm = config.arm.body(config.tool.length)
         return build_tasks(config, arm, arm.with_tool(config.tool.length),
                            np.random.default_rng(streams[1]), np.random.default_rng(streams[2]))
 
