@@ -81,18 +81,20 @@ def test_reproduce_writes_figures_curves_and_summaries(tmp_path):
     with open(out / 'summary.json', encoding='utf-8') as stream:
         stored = json.load(stream)
     assert stored['seeds'] == [0, 1] and stored['wall_time_s'] > 0
-    for model in ('AS', 'DSM', 'RL', 'oracle'):
+    for model in ('AS', 'DSM', 'RL', 'NN', 'oracle'):
         row = stored['models'][model]
         for key in ('error_before_tool_m', 'error_after_tool_m', 'error_final_m',
                     'recovery_steps', 'neurons_before_tool', 'neurons_final',
                     'median_before_tool_m', 'p90_before_tool_m'):
             assert set(row[key]) >= {'mean', 'spread'}, (model, key)
     assert stored['models']['RL']['neurons_final']['mean'] == 0
+    # The reference remembers every babbling sample.
+    assert stored['models']['NN']['neurons_final']['mean'] == TINY['steps']
     assert summary['models']['DSM']['neurons_final']['mean'] > 0
     with open(out / 'curves_seed0.csv', encoding='utf-8') as stream:
         lines = stream.read().splitlines()
     assert lines[0].startswith('seed,step,tool,model,neurons,mean_m')
-    assert len(lines) == 1 + 5 * 4
+    assert len(lines) == 1 + 5 * len(katana.MODELS)  # 5 evaluations of every model
 
 
 #: The paper's own babbling length before the tool, evaluated only where the claims are
