@@ -21,6 +21,8 @@ The ``katana-sm`` command line.
 ``[--record BAG]``
 ``katana-sm record -o BAG [--storage mcap|sqlite3] [topics ...]``
 ``katana-sm analyze BAG --out DIR``
+``katana-sm ablate [--profile best] --seeds N --out DIR``
+``katana-sm compare DIR [DIR ...] --out DIR``: runs of reproduce katana side by side
 ``katana-sm demo --out DIR``: the main job on the embedded defaults.
 """
 
@@ -92,6 +94,27 @@ def cmd_reproduce(args):
         result = _reproduce_katana(args)
         report, paths = result if isinstance(result, tuple) else (result, [])
     _print_report(report, paths, args.out)
+    return 0
+
+
+def cmd_ablate(args):
+    """Run the ablation of a profile on the static task and print its table."""
+    from katana_sm.experiments import ablation
+    ablation.run(args.out, seeds=args.seeds, profile=args.profile, workers=args.workers,
+                 progress=not args.quiet)
+    _print_report(None, [], args.out)
+    return 0
+
+
+def cmd_compare(args):
+    """Draw runs of ``reproduce katana`` side by side."""
+    from katana_sm.experiments import compare
+    try:
+        files = compare.compare(args.runs, args.out)
+    except compare.CompareError as err:
+        print(f'katana-sm compare: error: {err}', file=sys.stderr)
+        return 2
+    _print_report(None, files, args.out)
     return 0
 
 
@@ -184,6 +207,20 @@ def build_parser():
     ana = sub.add_parser('analyze', help='recompute the reaching metrics and figures from a bag')
     add_analyze_arguments(ana)
     ana.set_defaults(func=cmd_analyze)
+
+    abl = sub.add_parser('ablate', help="what each of a profile's means does, alone and "
+                                        'without it (static task)')
+    abl.add_argument('--profile', default='best', metavar='NAME')
+    abl.add_argument('--seeds', type=int, default=5)
+    abl.add_argument('--workers', type=int, default=2, help='processes running seeds')
+    abl.add_argument('--out', required=True, help='output directory')
+    abl.add_argument('--quiet', action='store_true', help='no progress bar')
+    abl.set_defaults(func=cmd_ablate)
+
+    com = sub.add_parser('compare', help='runs of `reproduce katana` side by side')
+    com.add_argument('runs', nargs='+', metavar='DIR', help='output directories')
+    com.add_argument('--out', required=True, help='output directory')
+    com.set_defaults(func=cmd_compare)
 
     demo = sub.add_parser('demo', help='run the main job on the embedded defaults')
     demo.add_argument('--out', default='results', help='output directory')

@@ -14,9 +14,11 @@
 
 """Profiles: one params file sets a model the same way in the graph and in the harness."""
 
+import os
+
 from katana_sm import cli
 from katana_sm.core.config import ConfigError
-from katana_sm.experiments import katana
+from katana_sm.experiments import ablation, compare, katana
 from katana_sm.ros.params import load_params_file
 import pytest
 
@@ -94,3 +96,60 @@ def test_a_malformed_profile_names_the_file_and_section(tmp_path):
     with pytest.raises(ConfigError) as err:
         katana.make_config(profile=path)
     assert path in str(err.value) and '/dsm/dsm_controller' in str(err.value)
+
+
+#: A protocol small enough for a test (the ablation's shape, far fewer steps).
+TINY_STATIC = {'steps': 300, 'eval.every': 300, 'eval.static_targets': 6,
+               'eval.static_steps': 40, 'babble.goal_every': 60}
+
+
+def test_the_best_profile_sets_every_mean_of_the_ablation_and_nothing_else():
+    labels = [label for label, _ in ablation.variants('best')]
+    assert labels[0] == 'paper' and labels[-1] == 'best'
+    assert len(labels) == 2 + 2 * len(ablation.MEANS)
+    best = dict(ablation.variants('best'))['best']
+    assert katana.make_config(best) == katana.make_config(profile='best')
+    # Less a mean, its parameters are back at the paper's values.
+    less = dict(ablation.variants('best'))['best - local-linear laws']
+    assert katana.make_config(less).dsm.interpolation == 'winner'
+    assert katana.make_config(less).dsm.select == 'exhaustive'
+
+
+def test_the_best_profile_differs_from_the_paper_only_where_the_paper_is_silent():
+    paper, best = katana.make_config(), katana.make_config(profile='best')
+    assert paper.dsm.select == 'jointwise' and best.dsm.select == 'exhaustive'
+    assert best.babble.mode == 'goal' and best.babble.goal_models == ('DSM',)
+    # The protocol, the body and the thresholds are the paper's in both.
+    for group in ('eval', 'tool', 'arm'):
+        assert getattr(paper, group) == getattr(best, group)
+    assert best.dsm.vigilance == paper.dsm.vigilance and best.as_.vigilance == paper.as_.vigilance
+
+
+def test_the_ablation_runs_every_variant_and_writes_its_table(tmp_path):
+    rows = ablation.run(str(tmp_path), seeds=1, protocol=TINY_STATIC, workers=1,
+                        progress=False)
+    assert [r['variant'] for r in rows] == [label for label, _ in ablation.variants()]
+    table = (tmp_path / 'summary.md').read_text()
+    assert '| best - goal babbling from home |' in table
+    lines = (tmp_path / 'ablation.csv').read_text().splitlines()
+    assert len(lines) == 1 + len(rows) * len(ablation.TABLE_MODELS)
+    by = {r['variant']: r for r in rows}
+    # Under best, AS keeps the random babbling: less the adaptive step, it is the paper's AS.
+    assert by['paper']['AS']['per_seed_mean_m'] == by['best - adaptive step']['AS'][
+        'per_seed_mean_m']
+
+
+def test_compare_draws_two_profiles_and_refuses_a_directory_that_is_no_run(tmp_path):
+    protocol = {'steps': 400, 'tool.at_step': 200, 'eval.every': 200, 'eval.iterations': 60,
+                'eval.stops': 3, 'babble.goal_every': 50}
+    for profile in ('paper', 'best'):
+        katana.reproduce(str(tmp_path / profile), overrides=protocol, progress=False,
+                         profile=profile)
+    files = compare.compare([str(tmp_path / 'paper'), str(tmp_path / 'best')],
+                            str(tmp_path / 'both'))
+    names = {os.path.basename(f) for f in files}
+    assert names == {'compare_error.png', 'compare_neurons.png', 'compare.md'}
+    table = (tmp_path / 'both' / 'compare.md').read_text()
+    assert '| paper |' in table and '| best |' in table
+    with pytest.raises(compare.CompareError, match='not an output'):
+        compare.compare([str(tmp_path)], str(tmp_path / 'x'))

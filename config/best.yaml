@@ -1,0 +1,28 @@
+# The `best` profile: every extension that makes a strategy reach, each a parameter
+# that is off in the paper's profile (the default), within the paper's learning
+# budget of 21,000 arm steps before the tool. Apply it to the harness with
+# `katana-sm reproduce katana --profile best` and to the node graph with
+# `katana-sm launch paper --profile best` (or `--params config/best.yaml`).
+# What each extension does alone is in README's ablation table.
+/dsm/dsm_controller:
+  ros__parameters:
+    dsm:
+      select: exhaustive          # all 3^4 commands, not each joint alone
+      magnitude: adaptive         # the fraction of a step that lands nearest
+      respect_limits: true        # never push a joint that sits at its limit
+      interpolation: local_linear # laws fitted over the nearest prototypes
+      lms_schedule: count         # a new law averages its first samples
+      lms_rate: 0.05
+/as/as_controller:
+  ros__parameters:
+    as:
+      magnitude: adaptive
+/babbling:
+  ros__parameters:
+    babble:
+      mode: goal                  # DSM seeks uniform goals with its own actions...
+      goal_models: ['DSM']        # ...AS keeps the random babbling, its best
+      goal_home: true             # back to the rest posture after each goal
+      goal_every: 250
+      goal_noise: 0.3
+      goal_tolerance_m: 0.003
