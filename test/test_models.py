@@ -15,11 +15,13 @@
 """The three strategies as SPEC reads them: learning, acting, and their options."""
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
+from katana_sm.core.babbling import RandomBabbling
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor, local_linear_laws
 from katana_sm.core.katana import KatanaArm
 from katana_sm.core.models import build_model
 from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
+from katana_sm.core.saw import nearest_k
 from katana_sm.core.toy import ToyArm
 import numpy as np
 import pytest
@@ -236,6 +238,23 @@ def test_dsm_local_linear_laws_are_nearer_the_true_jacobian_than_the_winners():
         return np.mean([np.linalg.norm(model.jacobian(t) - arm.jacobian(t)) /
                         np.linalg.norm(arm.jacobian(t)) for t in probes])
     assert error(fitted) < 0.8 * error(winner)
+
+
+def test_dsm_neighbour_lists_stay_the_exact_nearest_while_it_recruits():
+    arm = KatanaArm()
+    model = DynamicSensoryMotor(arm.space, DSMConfig(vigilance=0.003,
+                                                     interpolation='local_linear'))
+    babbler = RandomBabbling(arm.space, np.random.default_rng(0))
+    theta = arm.mid_posture()
+    for _ in range(3000):
+        command = babbler.command(theta)
+        model.learn(theta, command, arm.forward(theta))
+        theta_n = arm.space.normalise_joints(theta)
+        for i, layer in enumerate(model.layers):
+            assert model._neighbours(i, theta_n)[0].tolist() == \
+                nearest_k(layer, theta_n, 24)[0].tolist()
+        theta = arm.step(theta, command)
+    assert model.n_neurons > 4 * 24
 
 
 def test_nearest_inverse_remembers_every_sample_and_goes_to_the_nearest_posture(linear_body):

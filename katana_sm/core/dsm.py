@@ -32,7 +32,7 @@ import dataclasses
 
 from katana_sm.core.config import check, check_choice, check_range
 from katana_sm.core.model import Model
-from katana_sm.core.saw import nearest_k, Rows, SAW, winners_at
+from katana_sm.core.saw import k_smallest, nearest_k, Rows, SAW, winners_at
 from katana_sm.core.selection import (all_commands, choose_commands, choose_one_jointwise,
                                       limit_checker, negative_distance)
 import numpy as np
@@ -151,6 +151,8 @@ class DynamicSensoryMotor(Model):
         self._counts = [Rows(1) for _ in range(n)]
         self.reward = reward if reward is not None else negative_distance
         self._combos = all_commands(n)
+        # Per layer, the neighbours of local_linear at an anchor posture (see _neighbours).
+        self._lists = [None] * n
         self.reset()
 
     # -- introspection -------------------------------------------------------------
@@ -198,7 +200,7 @@ class DynamicSensoryMotor(Model):
         laws = np.zeros((n, k, m))
         dist = np.full((n, k), np.nan)
         for i, layer in enumerate(self.layers):
-            index, d = nearest_k(layer, theta_n, k)
+            index, d = self._neighbours(i, theta_n)
             protos[i, :len(index)] = layer.prototypes[index]
             laws[i, :len(index)] = self._laws[i].array[index]
             dist[i, :len(index)] = d
@@ -219,6 +221,36 @@ class DynamicSensoryMotor(Model):
         if len(self._laws[joint]):
             out[ks >= 0] = self._laws[joint].array[ks[ks >= 0]]
         return out * self.space.sensor_scale
+
+    #: Prototypes listed beyond the neighbours, so a list serves the next postures too.
+    _SPARE = 8
+
+    def _neighbours(self, i, theta_n):
+        """
+        Return layer ``i``'s ``neighbours`` nearest prototypes at ``theta_n`` (nearest_k's).
+
+        A list of the ``neighbours + _SPARE`` nearest, made at an anchor posture with
+        the distance ``bound`` of the nearest left out, still holds them at a posture
+        ``a`` away (L1) while the last of them is nearer than ``bound - a``; prototypes
+        recruited since are scanned beside it. Exact, and most calls need no search.
+        """
+        layer, k = self.layers[i], self.config.neighbours
+        n = len(layer)
+        listed = self._lists[i]
+        if listed is not None:
+            anchor, index, bound, size = listed
+            if n > size:
+                index = np.concatenate([index, np.arange(size, n)])
+            d = np.abs(layer.prototypes[index] - theta_n).sum(axis=1)
+            found, dist = k_smallest(index, d, k)
+            moved = float(np.abs(theta_n - anchor).sum())
+            if len(found) == min(k, n) and (len(found) == 0 or dist[-1] < bound - moved - 1e-12):
+                return found, dist
+        index, dist = nearest_k(layer, theta_n, k + self._SPARE + 1)
+        bound = float(dist[-1]) if len(index) == k + self._SPARE + 1 else np.inf
+        keep = min(len(index), k + self._SPARE)
+        self._lists[i] = (theta_n.copy(), index[:keep], bound, n)
+        return index[:min(k, len(index))], dist[:min(k, len(index))]
 
     def jacobian(self, theta):
         """Return the Jacobian the model acts with at ``theta`` (m per rad), ``(m, n)``."""
@@ -334,6 +366,7 @@ class DynamicSensoryMotor(Model):
             layer.load(protos)
             self._laws[i].load(laws)
             self._counts[i].load(counts[:, None])
+            self._lists[i] = None
         if 'stream/theta' in state:
             self._prev = tuple(np.array(state[f'stream/{k}'], dtype=float)
                                for k in ('theta', 'command', 'x'))

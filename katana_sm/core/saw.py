@@ -91,8 +91,12 @@ def _shell_tables(g):
     return tables
 
 
-def _k_smallest(index, distance, k):
+def k_smallest(index, distance, k):
     """Return the ``k`` smallest of ``distance`` with their ``index``, ties to the lower index."""
+    if len(distance) > 4 * k:
+        # Only those up to the k-th smallest distance (ties included) need ordering.
+        keep = distance <= np.partition(distance, k - 1)[k - 1]
+        index, distance = index[keep], distance[keep]
     order = np.lexsort((index, distance))[:k]
     return index[order], distance[order]
 
@@ -340,7 +344,7 @@ class _Grid:
         else:
             if kth == np.inf or (_SHELLS + 1) * h <= kth:
                 return None
-        return _k_smallest(np.array(found, dtype=np.int64), np.abs(w[found] - e).sum(axis=1), k)
+        return k_smallest(np.array(found, dtype=np.int64), np.abs(w[found] - e).sum(axis=1), k)
 
     @staticmethod
     def _closest(w, e, cand, best, k):
@@ -559,7 +563,7 @@ def nearest_k(layer, e, k):
         found = layer._grid.nearest_k(w, e, k)
         if found is not None:
             return found
-    return _k_smallest(np.arange(len(w)), np.abs(w - e).sum(axis=1), k)
+    return k_smallest(np.arange(len(w)), np.abs(w - e).sum(axis=1), k)
 
 
 def winners_at(layers, e):
