@@ -419,7 +419,7 @@ class DSMBatch:
         self.fit = self.config.interpolation == 'local_linear'
         # How many of the listed prototypes must be proved the nearest.
         self.need = self.config.neighbours if self.fit else 1
-        self.k = int(k) + (self.need if self.fit else 0)
+        self.k = int(k) + (self.need + 16 if self.fit else 0)
         n, m_dim = self.space.n_joints, self.space.n_sensors
         self._index = [[_Nearest(m.layers[i].prototypes) for i in range(n)]
                        for m in self.models]
@@ -472,7 +472,8 @@ class DSMBatch:
         if self.need == 1:
             # Candidates are in index order: argmin's first of equals is the oldest.
             return np.argmin(d, axis=2)[..., None], d
-        return np.lexsort((self._cand[arms], d), axis=-1)[..., :self.need], d
+        # The lists are in index order, so a stable sort sends ties to the oldest.
+        return np.argsort(d, axis=-1, kind='stable')[..., :self.need], d
 
     def neighbours(self, arms, theta_n):
         """
@@ -507,13 +508,17 @@ class DSMBatch:
         protos = np.take_along_axis(self._cand_p[arms], order[..., None], axis=2)
         snaps = self.arms[arms]
         b, n = theta_n.shape
-        moves = np.empty((b, n, self.space.n_sensors))
+        m, k = self.space.n_sensors, self.need
+        laws = np.empty((b, n, k, m))
         for i in range(n):
             rows = self._offset[snaps, i][:, None] + np.where(
                 index[:, i] >= 0, index[:, i], self._sizes[snaps, i][:, None])
-            moves[:, i] = local_linear_laws(protos[:, i], self._laws_n[i][rows], dist[:, i],
-                                            theta_n, self.config.bandwidth, self.config.ridge)
-        return moves * self.space.sensor_scale
+            laws[:, i] = self._laws_n[i][rows]
+        # All layers of all arms in one fit.
+        moves = local_linear_laws(protos.reshape(b * n, k, n), laws.reshape(b * n, k, m),
+                                  dist.reshape(b * n, k), np.repeat(theta_n, n, axis=0),
+                                  self.config.bandwidth, self.config.ridge)
+        return moves.reshape(b, n, m) * self.space.sensor_scale
 
     def act(self, arms, theta, x_hand, x_target, target_id):
         space = self.space
