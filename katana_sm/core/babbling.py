@@ -231,12 +231,17 @@ class GoalBabbling:
     def bounces(self):
         return self.random.bounces
 
-    def command(self, theta):
-        """Return the next command for posture ``theta`` (shape ``(n,)``)."""
+    def command(self, theta, x_hand=None):
+        """
+        Return the next command for posture ``theta`` (shape ``(n,)``).
+
+        :param x_hand: the hand as seen (default: where the body's kinematics put it);
+            the goals are drawn with the kinematics either way.
+        """
         space = self.body.space
         cfg = self.config
         theta = np.asarray(theta, dtype=float)
-        x_hand = self.body.forward(theta)
+        x_hand = self.body.forward(theta) if x_hand is None else np.asarray(x_hand, float)
         if self.goal is not None and cfg.goal_tolerance_m > 0.0 and not self._homing and \
                 np.linalg.norm(x_hand - self.goal) <= cfg.goal_tolerance_m:
             self.reached += 1
