@@ -15,7 +15,7 @@ venv: $(STAMP)
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,dds,sim]'
+	$(PY) -m pip install --quiet -e '.[test,dds,sim,sweep]'
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -58,6 +58,8 @@ setup(
                  'flake8-comprehensions>=3', 'pydocstyle>=6'],
         'dds': ['cyclonedds>=11.0', 'rosbags>=0.10'],
         'sim': ['pybullet>=3.2.5', 'opencv-python-headless>=4.8'],
+        # Sweeps on a cluster (katana-sm sweep --executor dask); tested 2025.1 and 2026.11.
+        'sweep': ['dask[distributed]>=2025.1,<2027'],
     },
     zip_safe=True,
     maintainer='katana_sm developers',

@@ -21,6 +21,8 @@ The ``katana-sm`` command line.
 ``[--record BAG]``
 ``katana-sm record -o BAG [--storage mcap|sqlite3] [topics ...]``
 ``katana-sm analyze BAG --out DIR``
+``katana-sm sweep katana|toy --grid key=v1,v2 [--zip] --seeds N --out DIR [--profile NAME]``
+``[--set key=value ...] [--executor local|dask] [--workers N] [--scheduler tcp://HOST:PORT]``
 ``katana-sm demo --out DIR``: the main job on the embedded defaults.
 """
 
@@ -184,6 +186,11 @@ def build_parser():
     ana = sub.add_parser('analyze', help='recompute the reaching metrics and figures from a bag')
     add_analyze_arguments(ana)
     ana.set_defaults(func=cmd_analyze)
+
+    from katana_sm.experiments.sweep import add_sweep_arguments
+    add_sweep_arguments(sub.add_parser(
+        'sweep', help='fronts of error against neurons over a grid of parameters and seeds, '
+                      'on local processes or a Dask cluster'))
 
     demo = sub.add_parser('demo', help='run the main job on the embedded defaults')
     demo.add_argument('--out', default='results', help='output directory')

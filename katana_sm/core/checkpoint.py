@@ -51,12 +51,24 @@ def save_checkpoint(path, model):
     arrays = {'format': np.array(FORMAT), 'version': np.array(VERSION),
               'model': np.array(model.name)}
     arrays.update({'state/' + k: np.asarray(v) for k, v in model.state_dict().items()})
+    write_atomically(path, lambda stream: np.savez(stream, **arrays))
+
+
+def write_atomically(path, write):
+    """
+    Write a file so that a crash leaves the old one or the new one, never half of one.
+
+    :param path: destination file (its directory is created).
+    :param write: ``write(stream)`` fills a binary stream; it goes to a temporary file in
+        the same directory, flushed to disk and renamed over ``path``.
+    """
+    path = os.fspath(path)
     directory = os.path.dirname(os.path.abspath(path))
     os.makedirs(directory, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix='.' + os.path.basename(path) + '.', dir=directory)
     try:
         with os.fdopen(fd, 'wb') as stream:
-            np.savez(stream, **arrays)
+            write(stream)
             stream.flush()
             os.fsync(stream.fileno())
         os.replace(tmp, path)

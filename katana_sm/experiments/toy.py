@@ -27,7 +27,7 @@ import dataclasses
 import typing
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
-from katana_sm.core.config import check_choice, check_range
+from katana_sm.core.config import check_choice, check_range, ConfigError, override
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
 from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
 from katana_sm.core.toy import SweepBabbling, ToyArm
@@ -112,6 +112,19 @@ class ToyExperimentConfig:
 
     def __post_init__(self):
         check_range('seed', self.seed, 0, 2 ** 63 - 1)
+
+
+def make_config(overrides=None, profile=None):
+    """
+    Return the configuration with dotted-name ``overrides`` applied.
+
+    :param profile: must be None: profiles are for the Katana experiment.
+    :raises ConfigError: naming the key that is wrong.
+    """
+    if profile is not None:
+        raise ConfigError('profile', 'profiles are for the Katana experiment; the 1-DOF '
+                          'experiment takes --set')
+    return override(ToyExperimentConfig(), overrides or {})
 
 
 def babble(config, record=True):
@@ -310,11 +323,10 @@ def reproduce(out_dir, overrides=None, progress=True):
     """
     import os
 
-    from katana_sm.core.config import override
     from katana_sm.experiments import toy_outputs
     from tqdm import tqdm
 
-    config = override(ToyExperimentConfig(), overrides or {})
+    config = make_config(overrides)
     os.makedirs(out_dir, exist_ok=True)
     with tqdm(total=4, desc='toy experiment', disable=not progress, leave=False) as bar:
         def tick(stage):
