@@ -30,7 +30,7 @@ import os
 
 from katana_sm.core.config import as_dict
 from katana_sm.experiments.plotting import COLOURS, ERROR_LABEL, figure, finish, NEURONS_LABEL
-from katana_sm.experiments.sweep import command_line, owned_keys, point_label
+from katana_sm.experiments.sweep_plan import command_line, owned_keys, point_label
 
 #: Columns of ``front.csv`` after the model and the grid keys.
 FRONT_COLUMNS = ('neurons_mean', 'neurons_sd', 'error_mean', 'error_mean_sd', 'error_median',
@@ -147,7 +147,8 @@ def _finish_front(fig, ax, plan, rows, models, path):
     title = (f'{" and ".join(models)}: error against neurons over {keys}\n'
              f'{sweep.experiment}, profile {sweep.profile_name}, {seeds} seed(s); bars = 1 s.d.; '
              'dotted: per-target median')
-    return finish(fig, ax, path, title, NEURONS_LABEL, ylabel)
+    ax.legend(fontsize=7)
+    return finish(fig, ax, path, title, NEURONS_LABEL, ylabel, legend=False)
 
 
 def write_figures(plan, rows, out_dir):
