@@ -200,7 +200,9 @@ def summary_markdown(plan, summary):
         '|---|' + '---|' * len(sweep.keys) + '---|---|---|---|',
     ]
     for row in summary['front']:
-        values = ''.join(f'{row["point"][k]} | ' for k in sweep.keys)
+        # Zipped, a model's row shows its own values only (AS's front is over as.*).
+        own = owned_keys(row['model'], sweep.keys) if sweep.zipped else sweep.keys
+        values = ''.join(f'{row["point"][k] if k in own else "·"} | ' for k in sweep.keys)
         neurons = _cell(row['neurons'], 1.0, 0 if row['neurons']['mean'] >= 100 else 1)
         lines.append(f'| {row["model"]} | {values}{neurons} | '
                      f'{_cell(row["error_mean"], scale, digits)} | '
