@@ -21,8 +21,9 @@ its ``N`` runs as direct :func:`~katana_sm.experiments.katana.run_seed` calls in
 process (the baseline), the same ``N`` runs through :func:`run_sweep` with one worker
 (a process pool, one task per run, the run's summaries, a run file each, progress),
 and through :func:`run_sweep` on every core. Direct calls and one-worker sweeps
-alternate, three times each, each going first in turn, and the fastest of each
-counts, so that a busy moment of the shared host weighs on neither side alone. The
+alternate in three pairs, each side going first in turn, and the overhead is the
+median over the pairs of the ratio, so that a busy moment of the shared host
+weighs on one pair only. The
 overhead is reported for the runs (executor, summaries, run files) and for the
 whole command (its figures too, a cost per sweep rather than per run), in wall time
 and in CPU time (the command's and its processes'), which the other work on a
@@ -34,6 +35,7 @@ import tempfile
 import time
 
 from katana_sm.experiments import katana, sweep
+import numpy as np
 
 PROTOCOL = (('eval.protocol', 'static'), ('tool.at_step', '1000000000'))
 
@@ -64,7 +66,8 @@ def _swept(plan, workers):
 
 
 def _overhead(measured, baseline):
-    return 100.0 * (min(measured) / min(baseline) - 1.0)
+    """Median over the pairs (each measured beside its baseline) of the excess, in %."""
+    return 100.0 * (float(np.median(np.asarray(measured) / np.asarray(baseline))) - 1.0)
 
 
 def run(quick=False):
@@ -102,7 +105,8 @@ def run(quick=False):
          'baseline': 0.0, 'target': '< 10'},
         {'benchmark': 'sweep overhead, 1 worker: machinery alone (wall)',
          'case': 'pool, run files, progress: beyond the runs’ own time',
-         'value': 100.0 * min(s['machinery'] for s in swept) / min(direct), 'unit': '%',
+         'value': _overhead([d + s['machinery'] for d, s in zip(direct, swept)], direct),
+         'unit': '%',
          'baseline': 0.0, 'target': '< 10'},
         {'benchmark': 'sweep overhead, 1 worker: whole command (wall)',
          'case': 'the runs + front, summaries and 3 figures', 'value': overhead('whole'),

@@ -18,6 +18,10 @@ import csv
 import io
 import json
 import os
+import signal
+import subprocess
+import sys
+import time
 
 from katana_sm import cli
 from katana_sm.core.checkpoint import write_atomically
@@ -56,7 +60,9 @@ def read_csv(path):
 
 
 def run_files(out):
-    return sorted(os.listdir(os.path.join(out, 'runs')))
+    """The finished runs' files (a write cut short leaves a hidden temporary, not one)."""
+    return sorted(f for f in os.listdir(os.path.join(out, 'runs'))
+                  if f.endswith('.json') and not f.startswith('.'))
 
 
 # -- refused before anything runs --------------------------------------------------------
@@ -134,6 +140,7 @@ def test_zipped_grids_pair_their_values_and_a_product_crosses_them():
                       {'as.vigilance': '0.95', 'dsm.vigilance': '0.02'})
     assert len(crossed) == 4 and crossed[1] == {'as.vigilance': '0.9', 'dsm.vigilance': '0.02'}
     assert sweep.grid_points(sweep.Sweep('katana')) == ({},)
+    assert sweep.grid_points(sweep.Sweep('katana', zipped=True)) == ({},)
 
 
 # -- the runs and the fronts ------------------------------------------------------------
@@ -232,6 +239,38 @@ def test_a_rerun_runs_only_what_is_missing_and_gives_the_same_front(tmp_path):
     assert sweep.run_sweep(tiny_sweep(), out, progress=False)['runs_here'] == 0
     # More seeds later: only the new ones run.
     assert sweep.run_sweep(tiny_sweep(seeds=3), out, progress=False)['runs_here'] == 2
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGKILL])
+def test_a_sweep_killed_midway_is_finished_by_the_same_command(tmp_path, signum):
+    out = str(tmp_path / 'out')
+    command = [sys.executable, '-m', 'katana_sm.cli', 'sweep', 'katana', '--seeds', '8',
+               '--out', out, '--workers', '1'] + [f'--set={k}={v}' for k, v in TINY]
+    running = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, process_group=0)
+    try:
+        end = time.monotonic() + 120
+        while not os.path.isdir(os.path.join(out, 'runs')) or len(run_files(out)) < 2:
+            assert running.poll() is None and time.monotonic() < end, running.stderr.read()
+            time.sleep(0.01)
+        os.killpg(running.pid, signum)  # the command and its pool, as Ctrl-C or kill -9 do
+        _, stderr = running.communicate(timeout=60)
+    finally:
+        if running.poll() is None:
+            os.killpg(running.pid, signal.SIGKILL)
+    done = len(run_files(out))
+    assert done < 8, 'the sweep ended before it was killed'
+    if signum == signal.SIGINT:
+        assert running.returncode == 130 and 'the same command finishes the sweep' in stderr
+    finished = subprocess.run(command + ['--quiet'], capture_output=True, text=True,
+                              timeout=300)
+    assert finished.returncode == 0, finished.stderr
+    assert f'{8 - done} run(s) here' in finished.stdout and len(run_files(out)) == 8
+    clean = str(tmp_path / 'clean')
+    sweep.run_sweep(tiny_sweep(grid=(), seeds=8), clean, workers=2, progress=False)
+    with open(os.path.join(out, 'front.csv'), 'rb') as a, \
+            open(os.path.join(clean, 'front.csv'), 'rb') as b:
+        assert a.read() == b.read()
 
 
 def test_a_failed_run_stops_the_sweep_and_keeps_the_finished_runs(tmp_path, monkeypatch):

@@ -409,6 +409,11 @@ def cmd_sweep(args):
     except SweepError as err:
         print(f'katana-sm sweep: error: {err}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f'katana-sm sweep: interrupted; the finished runs are kept in '
+              f'{os.path.join(args.out, "runs")}: the same command finishes the sweep',
+              file=sys.stderr)
+        return 130
     with open(os.path.join(args.out, 'summary.md'), encoding='utf-8') as stream:
         print(stream.read())
     print(f"{summary['runs_here']} run(s) here; all outputs in {os.path.abspath(args.out)}")

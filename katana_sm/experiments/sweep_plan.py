@@ -227,7 +227,8 @@ def grid_points(sweep):
         lengths = ', '.join(f'{k} {len(c)}' for k, c in zip(keys, columns))
         raise ConfigError(keys[0], f'--zip takes the grids side by side, so they need as '
                                    f'many values each (here: {lengths})')
-    rows = zip(*columns) if sweep.zipped else itertools.product(*columns)
+    # No grid at all: one point, the base configuration (a sweep over seeds alone).
+    rows = zip(*columns) if sweep.zipped and columns else itertools.product(*columns)
     return tuple(dict(zip(keys, row)) for row in rows)
 
 
