@@ -39,6 +39,7 @@ import concurrent.futures
 import json
 import multiprocessing
 import os
+import shutil
 import sys
 import time
 
@@ -278,8 +279,9 @@ class Progress:
         self.bar = None
         if enabled and total > done and getattr(self.stream, 'isatty', lambda: False)():
             from tqdm import tqdm
+            # A terminal that reports no width (some ptys) would get an empty bar.
             self.bar = tqdm(total=total, initial=done, unit='run', desc='sweep',
-                            file=self.stream, dynamic_ncols=True)
+                            file=self.stream, ncols=shutil.get_terminal_size().columns)
 
     def note(self, text):
         """Write one line (above the bar on a terminal)."""
