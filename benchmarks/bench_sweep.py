@@ -21,7 +21,7 @@ its ``N`` runs as direct :func:`~katana_sm.experiments.katana.run_seed` calls in
 process (the baseline), the same ``N`` runs through :func:`run_sweep` with one worker
 (a process pool, one task per run, the run's summaries, a run file each, progress),
 and through :func:`run_sweep` on every core. Direct calls and one-worker sweeps
-alternate in three pairs, each side going first in turn, and the overhead is the
+alternate in four pairs, each side going first in turn, and the overhead is the
 median over the pairs of the ratio, so that a busy moment of the shared host
 weighs on one pair only. The
 overhead is reported for the runs (executor, summaries, run files) and for the
@@ -71,12 +71,12 @@ def _overhead(measured, baseline):
 
 
 def run(quick=False):
-    steps, n = (2000, 2) if quick else (10000, 4)
+    steps, n = (2000, 2) if quick else (10000, 3)
     sets = PROTOCOL + (('steps', str(steps)), ('eval.every', str(steps)))
     plan = sweep.Sweep('katana', (), n, sets)
     config = katana.make_config(dict(sets))
     direct, direct_cpu, swept = [], [], []
-    for repeat in range(1 if quick else 3):
+    for repeat in range(1 if quick else 4):
         # Alternate which goes first, so neither always meets the same moment of the host.
         order = ('direct', 'sweep') if repeat % 2 == 0 else ('sweep', 'direct')
         for what in order:
