@@ -23,6 +23,8 @@ The ``katana-sm`` command line.
 ``katana-sm analyze BAG --out DIR``
 ``katana-sm ablate [--profile best] --seeds N --out DIR``
 ``katana-sm compare DIR [DIR ...] --out DIR``: runs of reproduce katana side by side
+``katana-sm sweep katana|toy --grid key=v1,v2 [--zip] --seeds N --out DIR [--profile NAME]``
+``[--set key=value ...] [--executor local|dask] [--workers N] [--scheduler tcp://HOST:PORT]``
 ``katana-sm demo --out DIR``: the main job on the embedded defaults.
 """
 
@@ -221,6 +223,11 @@ def build_parser():
     com.add_argument('runs', nargs='+', metavar='DIR', help='output directories')
     com.add_argument('--out', required=True, help='output directory')
     com.set_defaults(func=cmd_compare)
+
+    from katana_sm.experiments.sweep import add_sweep_arguments
+    add_sweep_arguments(sub.add_parser(
+        'sweep', help='fronts of error against neurons over a grid of parameters and seeds, '
+                      'on local processes or a Dask cluster'))
 
     demo = sub.add_parser('demo', help='run the main job on the embedded defaults')
     demo.add_argument('--out', default='results', help='output directory')
