@@ -131,3 +131,9 @@ def test_the_tool_makes_both_learned_models_reach_worse_at_first(claim_runs):
     for model in ('AS', 'DSM'):
         assert _mean(claim_runs, model, 'error_after_tool_m') > \
             _mean(claim_runs, model, 'error_before_tool_m'), model
+
+
+def test_from_step_skips_the_evaluations_before_it_but_the_tools_and_the_last():
+    config = katana.make_config(dict(TINY, **{'eval.from_step': 700, 'eval.every': 200}))
+    steps = [(e['step'], e['tool']) for e in katana.run_seed(config, 0)['evaluations']]
+    assert steps == [(800, False), (800, True), (1000, True), (1200, True)]

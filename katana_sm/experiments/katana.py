@@ -137,6 +137,8 @@ class EvalConfig:
         task (its own babbling, independent of ``babble.*`` so the task stays the same
         when the babbling under test changes).
     :param explore_limit: what that exploration does at a limit (``push`` or ``turn``).
+    :param from_step: no evaluation before this babbling step but the tool's and the
+        last (to study the tool without paying for the development before it).
     """
 
     every: int = 1000
@@ -151,6 +153,7 @@ class EvalConfig:
     recovery_factor: float = 1.5
     explore_hold_max: int = 100
     explore_limit: str = 'push'
+    from_step: int = 0
 
     def __post_init__(self):
         check_range('every', self.every, 1, 10 ** 9)
@@ -166,6 +169,7 @@ class EvalConfig:
         check_range('recovery_factor', self.recovery_factor, 1.0, 100.0)
         check_range('explore_hold_max', self.explore_hold_max, 1, 10 ** 6)
         check_choice('explore_limit', self.explore_limit, ('push', 'turn'))
+        check_range('from_step', self.from_step, 0, 10 ** 9)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -297,9 +301,16 @@ class _Ticker:
             self.pending = 0
 
 
+def evaluates_at(config, step):
+    """Say whether the protocol evaluates at babbling ``step`` (the tool's step apart)."""
+    ev = config.eval
+    return (step % ev.every == 0 and step >= ev.from_step) or step == config.steps
+
+
 def work_units(config):
     """Return the progress units of one seed (babbling steps + evaluation steps)."""
-    n_evals = config.steps // config.eval.every + 1 + (1 if config.has_tool else 0)
+    n_evals = ((config.steps - config.eval.from_step) // config.eval.every + 1
+               + (1 if config.has_tool else 0))
     groups = 2 if config.has_tool else 1
     if config.eval.protocol == 'continuous':
         per_group = config.eval.iterations
@@ -430,7 +441,6 @@ def run_seed(config, seed_index=0, progress=None):
     if shared:
         explorers['shared'] = RandomBabbling(arm.space, rng_babble, config.babble)
         feeds['shared'] = shared + (('NN',) if 'DSM' in shared else ())
-    every = config.eval.every
     snapshots = {False: [], True: []}
 
     def snapshot(step, tool):
@@ -452,7 +462,7 @@ def run_seed(config, seed_index=0, progress=None):
             for model in learners.values():
                 model.reset()
             snapshot(step, True)
-        elif step % every == 0 or step == config.steps:
+        elif evaluates_at(config, step):
             snapshot(step, tool_on)
         if step == config.steps:
             break

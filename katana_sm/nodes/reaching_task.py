@@ -36,7 +36,7 @@ change it also waits until every controller reports the new phase on its
 
 from katana_sm.core.config import check, check_choice, check_range, ConfigError
 from katana_sm.core.katana import JOINT_NAMES
-from katana_sm.experiments.katana import build_tasks, KatanaExperimentConfig
+from katana_sm.experiments.katana import build_tasks, evaluates_at, KatanaExperimentConfig
 from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_point, read_diagnostics,
                                    read_joint_positions, stamp_ns)
 from katana_sm.ros import params
@@ -229,7 +229,7 @@ class ReachingTask(Node):
                 yield from self.set_phase('tool')
                 yield from self.evaluate(step, True)
                 yield from self.set_phase('tool')
-            elif step % config.eval.every == 0 or step == config.steps:
+            elif evaluates_at(config, step):
                 yield from self.evaluate(step, tool_on)
                 yield from self.set_phase('tool' if tool_on else 'babble')
             if step == config.steps:
