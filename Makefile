@@ -15,7 +15,10 @@ venv: $(STAMP)
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,dds,sim]'
+	$(PY) -m pip install --quiet -e '.[test,dds,sim,ros]'
+	@$(PY) -c 'import rclpy' 2>/dev/null || echo 'make: the ROS 2 Jazzy wheels (rclpy, \
+	common_interfaces, rmw_fastrtps_cpp) exist only for CPython 3.10-3.13 on Linux x86_64: \
+	left out here; the nodes, the tests and the demo run on the Cyclone DDS backend.'
 	touch $(STAMP)
 
 demo: $(STAMP)

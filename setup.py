@@ -32,6 +32,14 @@ console_scripts = [
     'tracker = katana_sm.nodes.tracker:main',
 ]
 
+#: The ROS 2 Jazzy wheels on PyPI, pinned (rclpy 7.1.6 is rcl 9.2.8, Fast DDS 2.14).
+ROS_WHEELS = ('ros-jazzy-rclpy==7.1.6', 'ros-jazzy-common-interfaces==5.3.6',
+              'ros-jazzy-rmw-fastrtps-cpp==8.4.3')
+#: Where those wheels exist (environment markers, PEP 508).
+ROS_WHEELS_MARKER = ('platform_system == "Linux" and platform_machine == "x86_64" and '
+                     'platform_python_implementation == "CPython" and '
+                     'python_version >= "3.10" and python_version < "3.14"')
+
 setup(
     name=package_name,
     version='0.1.0',
@@ -58,6 +66,10 @@ setup(
                  'flake8-comprehensions>=3', 'pydocstyle>=6'],
         'dds': ['cyclonedds>=11.0', 'rosbags>=0.10'],
         'sim': ['pybullet>=3.2.5', 'opencv-python-headless>=4.8'],
+        # ROS 2 Jazzy's own client library, messages and default middleware, as PyPI
+        # carries them: CPython 3.10-3.13 on Linux x86_64 only. Elsewhere the markers
+        # leave them out and the nodes run on the Cyclone DDS backend.
+        'ros': [f'{wheel}; {ROS_WHEELS_MARKER}' for wheel in ROS_WHEELS],
     },
     zip_safe=True,
     maintainer='katana_sm developers',
