@@ -46,12 +46,12 @@ setup(
     packages=find_packages(exclude=['test', 'test.*', 'benchmarks']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name, ['package.xml', 'katana_sm/ros/fastdds_localhost.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         ('share/' + package_name + '/urdf', glob('katana_sm/sim/urdf/*.urdf')),
     ],
-    package_data={'katana_sm.sim': ['urdf/*.urdf']},
+    package_data={'katana_sm.sim': ['urdf/*.urdf'], 'katana_sm.ros': ['*.xml']},
     install_requires=[
         'setuptools',
         'numpy>=1.24',

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The node graphs ``katana-sm launch`` starts on the DDS backend.
+The node graphs ``katana-sm launch`` starts (on rclpy where it imports, else DDS).
 
 ``paper``: the paper's set-up, three arms in ``/as``, ``/dsm`` and ``/rl`` with
 their controllers, one ``babbling``, one ``reaching_task`` and one
@@ -36,7 +36,9 @@ def config_dir():
     try:
         from ament_index_python.packages import get_package_share_directory
         return os.path.join(get_package_share_directory('katana_sm'), 'config')
-    except (ImportError, LookupError, ValueError):
+    except (ImportError, LookupError, ValueError, OSError):
+        # OSError: ament_index_python installed (the rclpy wheels bring it) but no
+        # workspace sourced, so AMENT_PREFIX_PATH is unset.
         here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         return os.path.join(here, 'config')
 

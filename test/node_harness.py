@@ -15,9 +15,11 @@
 """
 Node processes and an in-process probe, for every test suite that runs real nodes.
 
-Every process started here gets ``KATANA_SM_BACKEND=dds``, the loopback Cyclone
-configuration in ``CYCLONEDDS_URI`` (``KATANA_SM_DDS_RANGE`` removed) and the
-suite's own ``ROS_DOMAIN_ID``; each suite (``test/nodes``, the vision tests) picks
+Every process started here runs on the backend a user's would (rclpy where it imports;
+``KATANA_SM_BACKEND`` is passed on, so ``KATANA_SM_BACKEND=dds`` runs a suite on the DDS
+backend), with the loopback configuration of both middlewares
+(:func:`katana_sm.ros.dds_config.process_environment`, ``KATANA_SM_DDS_RANGE``
+removed) and the suite's own ``ROS_DOMAIN_ID``; each suite (``test/nodes``, the vision tests) picks
 its domain with an offset of its own, so that they can share one pytest session.
 """
 
@@ -34,11 +36,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def node_env(domain_id, **extra):
-    """Return the environment of a node process: DDS backend, loopback, ``domain_id``."""
+    """Return the environment of a node process: loopback, ``domain_id``."""
     env = dict(os.environ)
     env.pop(dds_config.RANGE_ENV, None)
-    env.update(PYTHONPATH=ROOT, KATANA_SM_BACKEND='dds', ROS_DOMAIN_ID=str(domain_id),
-               CYCLONEDDS_URI=dds_config.LOCALHOST_XML, PYTHONUNBUFFERED='1')
+    env = dds_config.process_environment(env)
+    env.update(PYTHONPATH=ROOT, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED='1')
     env.update({k: str(v) for k, v in extra.items()})
     return env
 
@@ -113,13 +115,12 @@ class NodeProcess:
 
 class Probe:
     """
-    The test's own DDS node: publish to and listen to the nodes under test.
+    The test's own node, on this process's backend: publish to and listen to the nodes.
 
     :param name: the probe's node name.
     """
 
     def __init__(self, name='test_probe'):
-        interface.select_backend('dds')
         interface.init([name])
         self.node = interface.Node(name)
         self.received = {}
@@ -162,9 +163,7 @@ class Probe:
 
         Topics are volatile: what is sent before discovery matched is lost.
         """
-        writer = publisher._writer
-        return self.spin_until(lambda: len(writer.get_matched_subscriptions()) >= count,
-                               timeout_s)
+        return self.spin_until(lambda: publisher.get_subscription_count() >= count, timeout_s)
 
     def publish_matched(self, publisher, message, count=1, timeout_s=30.0):
         """Publish ``message`` once ``publisher`` has ``count`` matched readers."""

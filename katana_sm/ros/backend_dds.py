@@ -174,6 +174,10 @@ class Publisher:
                             f'{self.msg_class.__ros_type__}, got {type(message).__name__}')
         self._writer.write(message)
 
+    def get_subscription_count(self):
+        """Return how many readers are matched (as rclpy's ``Publisher``)."""
+        return len(self._writer.get_matched_subscriptions()) if self._writer else 0
+
     def destroy(self):
         self._writer = None
 

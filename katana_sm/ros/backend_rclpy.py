@@ -15,21 +15,38 @@
 """
 The rclpy backend (ROS 2 Jazzy): a thin adapter over :class:`rclpy.node.Node`.
 
-rclpy parses ``--ros-args`` itself (params files, remaps, namespaces) and owns the
-executor. Parameters from overrides are declared automatically so that the shared
-:mod:`katana_sm.ros.params` code checks names and types the same way as on DDS.
+rclpy parses ``--ros-args`` itself (params files, remaps, namespaces). Parameters from
+overrides are declared automatically so that the shared :mod:`katana_sm.ros.params`
+code checks names and types the same way as on DDS.
+
+One executor per process serves every node. SIGINT and SIGTERM are ours, not rclpy's:
+rclpy's own handlers shut the context down at once and then raise
+``KeyboardInterrupt`` wherever Python happens to be, even inside rclpy's conversion
+of a message just taken (which then fails as a ``RuntimeError``) or in a callback
+that publishes on the dead context. Ours only ask :func:`spin` to return after the
+callback that is running, so a node's ``destroy_node`` still has a live context (to
+save a checkpoint, to send a last stop command).
 """
 
 import importlib
+import signal
+import threading
 
+from katana_sm.ros import dds_config
 from katana_sm.ros.names import normalize_type_name
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 import rclpy.node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 NAME = 'rclpy'
+#: The longest the executor waits before looking at signals and shutdown requests again.
+MAX_WAIT_S = 0.1
+
+_executor = None
+_stop = threading.Event()
 
 __all__ = ['ExternalShutdownException', 'NAME', 'NodeImpl', 'create_node', 'init',
            'message_type', 'ok', 'shutdown', 'spin', 'spin_once',
@@ -90,6 +107,8 @@ class NodeImpl:
         return self.node.get_clock().now().nanoseconds
 
     def destroy(self):
+        if _executor is not None:
+            _executor.remove_node(self.node)
         self.node.destroy_node()
 
 
@@ -105,28 +124,61 @@ def message_type(name):
 
 
 def init(args=None):
-    rclpy.init(args=args)
+    """Initialise rclpy's default context (loopback unless opted out; no signal handlers)."""
+    global _executor
+    # Loopback unless KATANA_SM_DDS_RANGE=subnet, as on the DDS backend: Fast DDS reads
+    # its profile when the first participant is made, i.e. here.
+    dds_config.apply_to_this_process()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    _stop.clear()
+    _executor = SingleThreadedExecutor()
 
 
 def create_node(node_name):
-    return NodeImpl(node_name)
+    impl = NodeImpl(node_name)
+    _executor.add_node(impl.node)
+    return impl
 
 
 def ok():
-    return rclpy.ok()
+    return rclpy.ok() and not _stop.is_set()
 
 
-def spin(impl):
-    rclpy.spin(impl.node)
+def spin(impl=None):
+    """Run every node's callbacks until :func:`shutdown`, SIGINT or SIGTERM."""
+    handlers = {}
+
+    def on_signal(signum, frame):
+        shutdown()
+
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            handlers[signum] = signal.signal(signum, on_signal)
+    try:
+        while ok():
+            _executor.spin_once(timeout_sec=MAX_WAIT_S)
+    finally:
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
 
 
-def spin_once(impl, timeout_s=0.1):
-    rclpy.spin_once(impl.node, timeout_sec=timeout_s)
+def spin_once(impl=None, timeout_s=MAX_WAIT_S):
+    """Wait for work (at most ``timeout_s``) and run one ready callback of any node."""
+    _executor.spin_once(timeout_sec=timeout_s)
 
 
 def shutdown():
-    rclpy.try_shutdown()
+    """Ask :func:`spin` to return after the running callback (safe from any thread)."""
+    _stop.set()
+    if _executor is not None:
+        _executor.wake()
 
 
 def try_shutdown():
+    """Shut the executor and rclpy's context down; safe to call twice."""
+    global _executor
+    _stop.set()
+    executor, _executor = _executor, None
+    if executor is not None:
+        executor.shutdown(timeout_sec=1.0)
     rclpy.try_shutdown()

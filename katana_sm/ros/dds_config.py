@@ -13,12 +13,22 @@
 # limitations under the License.
 
 """
-The Cyclone DDS configuration: loopback only unless the user opts in.
+The DDS configuration of both middlewares: loopback only unless the user opts in.
 
-By default every participant uses what ROS 2 Jazzy uses under
+Cyclone DDS (our DDS backend, and rmw_cyclonedds_cpp): what ROS 2 Jazzy uses under
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: interface ``lo``, multicast disabled,
 ``localhost`` as the unicast discovery peer, participant index ``auto`` (up to 32
 processes per domain and host). A ROS 2 machine set that way sees our topics.
+
+Fast DDS 2.14 (rclpy's rmw_fastrtps_cpp on Jazzy): the shipped profile
+``fastdds_localhost.xml`` (one UDPv4 transport bound to 127.0.0.1 instead of the
+built-in transports, unicast discovery with 127.0.0.1 as initial peer and up to 32
+participants probed on it), given as ``FASTRTPS_DEFAULT_PROFILES_FILE``, the one name
+Fast DDS 2.14 reads (``FASTDDS_DEFAULT_PROFILES_FILE`` is Fast DDS 3's, not read
+here). ``SKIP_DEFAULT_XML_FILE=1`` keeps a ``DEFAULT_FASTRTPS_PROFILES.xml`` in the
+working directory from replacing it, ``RMW_FASTRTPS_USE_QOS_FROM_XML`` (which would
+make rmw_fastrtps take QoS from XML instead of the node's) and ``ROS_STATIC_PEERS``
+are removed, and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` is set.
 
 Environment:
 
@@ -27,8 +37,10 @@ Environment:
 ``KATANA_SM_DDS_RANGE``
     ``localhost`` (default) or ``subnet``. ``subnet`` is the explicit opt-in to reach
     other machines: Cyclone's own defaults (multicast discovery on the default
-    interface), extended by ``CYCLONEDDS_URI`` if set. Under ``localhost``,
-    ``CYCLONEDDS_URI`` is ignored so a stray setting cannot open the network.
+    interface), extended by ``CYCLONEDDS_URI`` if set; for Fast DDS, the user's own
+    ``FASTRTPS_DEFAULT_PROFILES_FILE`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE``. Under
+    ``localhost``, ``CYCLONEDDS_URI`` and ``FASTRTPS_DEFAULT_PROFILES_FILE`` are
+    replaced, so a stray setting cannot open the network.
 """
 
 import contextlib
@@ -50,6 +62,17 @@ LOCALHOST_XML = (
     '<Peers><Peer address="localhost"/></Peers></Discovery>'
     '</Domain></CycloneDDS>'
 )
+
+
+#: The Fast DDS profile that keeps an rclpy process on loopback (package data).
+FASTDDS_PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                               'fastdds_localhost.xml')
+#: What Fast DDS 2.14 and rmw_fastrtps_cpp read from the environment.
+FASTDDS_PROFILES_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+#: Variables removed under ``localhost``: each could take discovery off loopback or
+#: replace the profile's settings.
+_REMOVED_UNDER_LOCALHOST = ('ROS_STATIC_PEERS', 'RMW_FASTRTPS_USE_QOS_FROM_XML',
+                            'ROS_LOCALHOST_ONLY')
 
 
 class DdsConfigError(ValueError):
@@ -101,6 +124,49 @@ def config_xml(environ=None):
     return environ.get('CYCLONEDDS_URI') or None
 
 
+def loopback_variables():
+    """
+    Return ``{name: value}`` of what keeps both middlewares on loopback (see the module).
+
+    :return: ``CYCLONEDDS_URI``, ``FASTRTPS_DEFAULT_PROFILES_FILE``,
+        ``SKIP_DEFAULT_XML_FILE`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE``.
+    """
+    return {'CYCLONEDDS_URI': LOCALHOST_XML, FASTDDS_PROFILES_ENV: FASTDDS_PROFILE,
+            'SKIP_DEFAULT_XML_FILE': '1', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+
+
+def _pin_loopback(env):
+    """Make the mapping ``env`` keep both middlewares on loopback, unless opted out."""
+    if discovery_range(env) == 'localhost':
+        for key in _REMOVED_UNDER_LOCALHOST:
+            env.pop(key, None)
+        env.update(loopback_variables())
+    return env
+
+
+def process_environment(environ=None):
+    """
+    Return a copy of ``environ`` for a process we start: loopback unless opted out.
+
+    Under ``localhost`` (the default) the variables of :func:`loopback_variables` are
+    set and those that could open the network removed; under ``subnet`` ``environ``
+    is returned unchanged, so the user's own configuration applies.
+
+    :raises DdsConfigError: for a bad ``KATANA_SM_DDS_RANGE``.
+    """
+    return _pin_loopback(dict(os.environ if environ is None else environ))
+
+
+def apply_to_this_process():
+    """
+    Configure this process's own middleware as :func:`process_environment` says.
+
+    Call it before a participant exists (Fast DDS reads its profiles when the first
+    one is made), so that a node started by hand (``ros2 run``) stays on loopback too.
+    """
+    _pin_loopback(os.environ)
+
+
 def private_domain_id(offset=0, pid=None):
     """
     Return a domain id of this process's own, for a test run, a benchmark or the demo.
@@ -118,16 +184,18 @@ def loopback_environment(domain):
     """
     Pin ``os.environ`` to ``domain`` on loopback (what child processes inherit), then restore.
 
-    ``KATANA_SM_DDS_RANGE`` is removed and ``CYCLONEDDS_URI`` set to the loopback XML,
-    so even a raw Cyclone participant stays on ``lo``.
+    ``KATANA_SM_DDS_RANGE`` is removed and :func:`loopback_variables` set, so even a raw
+    Cyclone or Fast DDS participant stays on ``lo``.
 
     :return: a context manager yielding ``domain``.
     """
-    keys = (DOMAIN_ID_ENV, RANGE_ENV, 'CYCLONEDDS_URI')
+    keys = (DOMAIN_ID_ENV, RANGE_ENV, *loopback_variables(), *_REMOVED_UNDER_LOCALHOST)
     saved = {key: os.environ.get(key) for key in keys}
     os.environ[DOMAIN_ID_ENV] = str(domain)
     os.environ.pop(RANGE_ENV, None)
-    os.environ['CYCLONEDDS_URI'] = LOCALHOST_XML
+    for key in _REMOVED_UNDER_LOCALHOST:
+        os.environ.pop(key, None)
+    os.environ.update(loopback_variables())
     try:
         yield domain
     finally:

@@ -59,23 +59,25 @@ def select_backend(name=None):
     :param name: ``'rclpy'`` or ``'dds'``; default: ``KATANA_SM_BACKEND``, else rclpy if
         importable, else dds.
     :raises BackendError: for an unknown name, for rclpy when it cannot be imported, or
-        for a different choice after one was made.
+        for a different choice while the one made is initialised.
     """
     global _selected
     wanted = name or os.environ.get(BACKEND_ENV, '').strip().lower() or None
     if wanted is not None and wanted not in _BACKENDS:
         raise BackendError(f"{BACKEND_ENV}={wanted!r}: expected 'rclpy' or 'dds'")
     if _selected is not None:
-        if wanted is not None and wanted != _selected.NAME:
+        if wanted is None or wanted == _selected.NAME:
+            return _selected
+        if _selected.ok():
             raise BackendError(f'backend {_selected.NAME!r} is already in use in this '
                                f'process; cannot switch to {wanted!r}')
-        return _selected
     if wanted is None:
         wanted = 'rclpy' if _rclpy_importable() else 'dds'
     try:
         _selected = importlib.import_module(_BACKENDS[wanted])
     except ImportError as err:
-        hint = ('source /opt/ros/jazzy/setup.bash' if wanted == 'rclpy'
+        hint = ("pip install 'katana_sm[ros]' (CPython 3.10-3.13 on Linux x86_64) or "
+                'source /opt/ros/jazzy/setup.bash' if wanted == 'rclpy'
                 else "pip install 'katana_sm[dds]' (cyclonedds)")
         raise BackendError(f'backend {wanted!r} cannot be imported ({err}); {hint}') from None
     return _selected

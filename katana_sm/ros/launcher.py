@@ -13,11 +13,13 @@
 # limitations under the License.
 
 """
-Start a node graph as child processes on the DDS backend, and stop all of it.
+Start a node graph as child processes, and stop all of it.
 
 Each node runs as ``python -m katana_sm.ros.launcher <module> --ros-args ...`` (which
-calls the module's ``main(args)``) in its own process group, with
-``KATANA_SM_BACKEND=dds``. On Ctrl-C or SIGTERM the launcher sends SIGINT to every
+calls the module's ``main(args)``) in its own process group, on the backend it picks
+itself (rclpy where it imports, unless ``KATANA_SM_BACKEND`` says otherwise), with the
+environment of :func:`katana_sm.ros.dds_config.process_environment`: loopback only for
+either middleware unless ``KATANA_SM_DDS_RANGE=subnet``. On Ctrl-C or SIGTERM the launcher sends SIGINT to every
 group, then SIGTERM and finally SIGKILL to those still alive after the grace period.
 On Linux a child also gets SIGTERM if the launcher itself dies, so nothing is orphaned.
 """
@@ -30,6 +32,8 @@ import signal
 import subprocess
 import sys
 import time
+
+from katana_sm.ros import dds_config
 
 _PR_SET_PDEATHSIG = 1
 
@@ -108,7 +112,7 @@ class Launcher:
 
     def __init__(self, specs, env=None, grace_s=5.0, log=None):
         self.specs = list(specs)
-        self.env = dict(os.environ, **(env or {}), KATANA_SM_BACKEND='dds')
+        self.env = dds_config.process_environment(dict(os.environ, **(env or {})))
         self.grace_s = float(grace_s)
         self.log = log or sys.stderr
         self.processes = []

@@ -14,21 +14,33 @@
 
 """What the DDS tests share: this run's private domain and the child processes' environment."""
 
+import importlib
 import os
 
 from katana_sm.ros import dds_config
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-FAKE_RCLPY = os.path.join(ROOT, 'test', 'fake_rclpy')
 TEST_DOMAIN_ID = dds_config.private_domain_id()
 
 
-def child_env(backend=None, fake_rclpy=False, **extra):
+def _rclpy_missing():
+    try:
+        importlib.import_module('rclpy')
+    except ImportError as err:
+        return ('rclpy cannot be imported here (the ROS 2 Jazzy wheels exist for CPython '
+                f'3.10-3.13 on Linux x86_64 only): {err}')
+    return None
+
+
+#: Why rclpy cannot be used in this environment, or None where it can.
+RCLPY_MISSING = _rclpy_missing()
+
+
+def child_env(backend=None, **extra):
     """Environment for a child process: this domain, loopback, our paths on PYTHONPATH."""
-    env = dict(os.environ)
-    paths = [ROOT, HERE] + ([FAKE_RCLPY] if fake_rclpy else [])
-    env['PYTHONPATH'] = os.pathsep.join(paths)
+    env = dds_config.process_environment()
+    env['PYTHONPATH'] = os.pathsep.join([ROOT, HERE])
     env.pop('KATANA_SM_BACKEND', None)
     if backend:
         env['KATANA_SM_BACKEND'] = backend

@@ -12,7 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""One node code, two backends: the example node behaves the same on rclpy and on DDS."""
+"""
+One node code, two backends: the example node behaves the same on rclpy and on DDS.
+
+rclpy is the real one (ROS 2 Jazzy's wheels, installed by the project's set-up where
+PyPI has them); where it cannot be imported the rclpy cases skip, saying so.
+"""
 
 import json
 import os
@@ -21,13 +26,17 @@ import subprocess
 import sys
 
 import pytest
-from ros_support import child_env, HERE
+from ros_support import child_env, HERE, RCLPY_MISSING
 
 # Child processes are involved: fail rather than hang if one never answers.
 pytestmark = pytest.mark.timeout(180)
 
 EXAMPLE = os.path.join(HERE, 'example_node.py')
-BACKENDS = {'rclpy': {'fake_rclpy': True}, 'dds': {'backend': 'dds'}}
+BACKENDS = {'rclpy': {'backend': 'rclpy'}, 'dds': {'backend': 'dds'}}
+needs_rclpy = pytest.mark.skipif(RCLPY_MISSING is not None, reason=str(RCLPY_MISSING))
+#: In a child, before katana_sm: make ``import rclpy`` fail as where it is not installed.
+WITHOUT_RCLPY = "import sys; sys.modules['rclpy'] = None; "
+
 PARAMS_YAML = """
 /**:
   ros__parameters:
@@ -55,6 +64,11 @@ def params_file(tmp_path):
     return str(path)
 
 
+def backend_param(name):
+    return pytest.param(name, marks=needs_rclpy) if name == 'rclpy' else name
+
+
+@needs_rclpy
 def test_the_example_node_behaves_the_same_on_rclpy_and_on_dds(params_file):
     reports = {}
     for backend in BACKENDS:
@@ -78,7 +92,7 @@ def test_the_example_node_behaves_the_same_on_rclpy_and_on_dds(params_file):
     assert report['stamp_is_time'] and report['now_s_positive']
 
 
-@pytest.mark.parametrize('backend', sorted(BACKENDS))
+@pytest.mark.parametrize('backend', [backend_param(b) for b in sorted(BACKENDS)])
 @pytest.mark.parametrize('args,key', [
     (['-p', 'dsm.vigilance:=2.0'], 'dsm.vigilance'),
     (['-p', 'count:=many'], 'count'),
@@ -92,25 +106,29 @@ def test_a_bad_parameter_stops_the_node_at_start_naming_the_key(backend, args, k
     assert result.stdout == ''
 
 
-def backend_chosen(**env_args):
-    code = 'from katana_sm.ros.interface import backend_name; print(backend_name())'
+def backend_chosen(without_rclpy=False, **env_args):
+    code = ((WITHOUT_RCLPY if without_rclpy else '')
+            + 'from katana_sm.ros.interface import backend_name; print(backend_name())')
     return subprocess.run([sys.executable, '-c', code], env=child_env(**env_args),
                           capture_output=True, text=True, timeout=60)
 
 
+@needs_rclpy
 def test_the_backend_is_rclpy_when_importable_and_dds_otherwise():
-    assert backend_chosen(fake_rclpy=True).stdout.strip() == 'rclpy'
-    assert backend_chosen().stdout.strip() == 'dds'
+    assert backend_chosen().stdout.strip() == 'rclpy'
+    assert backend_chosen(without_rclpy=True).stdout.strip() == 'dds'
 
 
+@needs_rclpy
 def test_the_environment_variable_forces_either_backend():
-    assert backend_chosen(fake_rclpy=True, backend='dds').stdout.strip() == 'dds'
-    assert backend_chosen(fake_rclpy=True, backend='rclpy').stdout.strip() == 'rclpy'
+    assert backend_chosen(backend='dds').stdout.strip() == 'dds'
+    assert backend_chosen(backend='rclpy').stdout.strip() == 'rclpy'
 
 
 def test_forcing_rclpy_where_it_is_missing_fails_with_a_hint():
-    result = backend_chosen(backend='rclpy')
+    result = backend_chosen(without_rclpy=True, backend='rclpy')
     assert result.returncode != 0
+    assert "pip install 'katana_sm[ros]'" in result.stderr
     assert 'source /opt/ros/jazzy/setup.bash' in result.stderr
 
 
@@ -120,7 +138,7 @@ def test_an_unknown_backend_name_is_an_error_naming_the_variable():
     assert 'KATANA_SM_BACKEND' in result.stderr
 
 
-@pytest.mark.parametrize('backend', sorted(BACKENDS))
+@pytest.mark.parametrize('backend', [backend_param(b) for b in sorted(BACKENDS)])
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_sigint_and_sigterm_stop_a_spinning_node_cleanly(backend, signum):
     process = subprocess.Popen(

@@ -1,0 +1,71 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+Copyright 2026 The katana_sm authors
+
+Licensed under the Apache License, Version 2.0 (the "License");
+you may not use this file except in compliance with the License.
+You may obtain a copy of the License at
+
+    http://www.apache.org/licenses/LICENSE-2.0
+
+Unless required by applicable law or agreed to in writing, software
+distributed under the License is distributed on an "AS IS" BASIS,
+WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+See the License for the specific language governing permissions and
+limitations under the License.
+
+Fast DDS (2.14, ROS 2 Jazzy's rmw_fastrtps_cpp): every participant on loopback only.
+
+Every process katana_sm starts on rclpy gets this file as FASTRTPS_DEFAULT_PROFILES_FILE
+unless KATANA_SM_DDS_RANGE=subnet. By hand, for `ros2 run`:
+    export FASTRTPS_DEFAULT_PROFILES_FILE=<this file>
+One UDPv4 transport bound to 127.0.0.1 replaces the built-in ones (UDPv4 on every
+interface and shared memory); discovery is unicast to 127.0.0.1, no multicast.
+maxInitialPeersRange: how many participants of one host and domain the initial peer
+probes (Fast DDS's default, 4, leaves the fifth process of a graph undiscovered).
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>katana_sm_loopback_udpv4</transport_id>
+        <type>UDPv4</type>
+        <maxInitialPeersRange>32</maxInitialPeersRange>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+    </transport_descriptors>
+    <participant profile_name="katana_sm_loopback" is_default_profile="true">
+      <rtps>
+        <userTransports>
+          <transport_id>katana_sm_loopback_udpv4</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <metatrafficUnicastLocatorList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+        <defaultUnicastLocatorList>
+          <locator>
+            <udpv4>
+              <address>127.0.0.1</address>
+            </udpv4>
+          </locator>
+        </defaultUnicastLocatorList>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>
