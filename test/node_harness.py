@@ -60,14 +60,15 @@ class NodeProcess:
     :param spec: a :class:`katana_sm.ros.launcher.NodeSpec`.
     :param log_path: where its output goes.
     :param domain_id: the suite's ``ROS_DOMAIN_ID``.
+    :param env: extra environment of this node (``KATANA_SM_BACKEND='dds'``, say).
     """
 
-    def __init__(self, spec, log_path, domain_id):
+    def __init__(self, spec, log_path, domain_id, **env):
         self.spec = spec
         self.log_path = str(log_path)
         self._log = open(self.log_path, 'wb')
         # In the log's directory: a node that writes a relative path writes it there.
-        self.process = subprocess.Popen(spec.command(), env=node_env(domain_id),
+        self.process = subprocess.Popen(spec.command(), env=node_env(domain_id, **env),
                                         cwd=os.path.dirname(os.path.abspath(self.log_path)),
                                         stdout=self._log, stderr=subprocess.STDOUT,
                                         process_group=0, preexec_fn=_die_with_parent)

@@ -25,6 +25,7 @@ from katana_sm.experiments.analyze import analyze
 from katana_sm.graphs import graph
 from katana_sm.ros import bag
 from katana_sm.ros.bag_read import _scan_mcap, open_bag
+from katana_sm.ros.interface import preferred_backend
 from katana_sm.ros.msg import message_class
 import pytest
 from test_bag_support import loopback_domain, read_csv, SHORT_YAML, \
@@ -119,7 +120,16 @@ def test_every_topic_of_the_graph_is_in_the_bag_with_the_recorders_count(mcap_ru
 
 
 def jazzy_profile(depth):
-    return {'history': 'keep_last', 'depth': depth, 'reliability': 'reliable',
+    """
+    Return the profile a bag holds for a publisher of this graph keeping ``depth`` samples.
+
+    On rclpy (Fast DDS) the history is not in the discovery data, so it is ``unknown``
+    with depth 0, as rmw_fastrtps reports it; Cyclone DDS announces it.
+    """
+    history = 'keep_last'
+    if preferred_backend() == 'rclpy':
+        history, depth = 'unknown', 0
+    return {'history': history, 'depth': depth, 'reliability': 'reliable',
             'durability': 'volatile', 'deadline': INFINITE, 'lifespan': INFINITE,
             'liveliness': 'automatic', 'liveliness_lease_duration': INFINITE,
             'avoid_ros_namespace_conventions': False}

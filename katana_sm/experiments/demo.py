@@ -13,11 +13,13 @@
 # limitations under the License.
 
 """
-``make demo``: the node graph on Cyclone DDS beside the lock-step harness.
+``make demo``: the node graph on ROS 2 (rclpy) beside the lock-step harness.
 
 1. the 1-DOF experiment (figures 4 and 5);
 2. the paper's node graph (``katana_sm.graphs``, shortened protocol of
-   ``config/demo.yaml``) as processes on the DDS backend, on loopback;
+   ``config/demo.yaml``) as processes on loopback, on the backend every node picks
+   (rclpy where it imports, else the Cyclone DDS backend; ``KATANA_SM_BACKEND``
+   forces one);
 3. the lock-step harness on the same protocol and seed (figures 7 and 8);
 4. one table: each evaluation's mean reaching error per model, from the graph's
    recorder and from the harness, and whether they agree;
@@ -30,7 +32,7 @@ import sys
 import time
 
 from katana_sm import graphs
-from katana_sm.ros import dds_config
+from katana_sm.ros import dds_config, interface
 import numpy as np
 
 #: Largest difference of a mean error (m) we call agreement for the learned models.
@@ -45,12 +47,13 @@ def _domain_id():
 
 
 def run_graph(out_dir, seed, log):
-    """Run the demo graph; return the recorder's rows and the wall time."""
+    """Run the demo graph; return the recorder's rows, the wall time and the backend."""
     csv_path = os.path.join(out_dir, 'graph_metrics.csv')
     if os.path.exists(csv_path):
         os.unlink(csv_path)
     domain = _domain_id()
-    print(f'node graph on the DDS backend, ROS_DOMAIN_ID={domain}, loopback only ...',
+    backend = interface.preferred_backend()
+    print(f'node graph on the {backend} backend, ROS_DOMAIN_ID={domain}, loopback only ...',
           file=sys.stderr, flush=True)
     started = time.perf_counter()
     env = {'ROS_DOMAIN_ID': str(domain)}
@@ -62,7 +65,7 @@ def run_graph(out_dir, seed, log):
                            f'see {log.name}')
     with open(csv_path, encoding='utf-8') as stream:
         rows = list(csv.DictReader(stream))
-    return rows, wall
+    return rows, wall, backend
 
 
 def run_harness(out_dir, seed, progress):
@@ -96,14 +99,20 @@ def comparison(graph_rows, harness_result):
     return table
 
 
-def markdown(table, graph_wall, harness_wall):
-    lines = ['| babbling step | tool | model | graph mean (mm) | harness mean (mm) | agree | '
+#: How each backend is named in ``demo.md``.
+BACKEND_LABELS = {'rclpy': 'rclpy (ROS 2 Jazzy, Fast DDS)', 'dds': 'Cyclone DDS backend'}
+
+
+def markdown(table, graph_wall, harness_wall, backend='rclpy'):
+    lines = [f'Node graph on {BACKEND_LABELS.get(backend, backend)}, lock-step; beside it the '
+             'lock-step harness on the same protocol and seed.', '',
+             '| babbling step | tool | model | graph mean (mm) | harness mean (mm) | agree | '
              'neurons graph / harness |', '|---|---|---|---|---|---|---|']
     for step, tool, model, g, h, agree, ng, nh in table:
         lines.append(f"| {step} | {'yes' if tool else 'no'} | {model} | {1000 * g:.2f} | "
                      f"{1000 * h:.2f} | {'yes' if agree else 'no'} | {ng} / {nh} |")
     lines.append('')
-    lines.append(f'graph wall time {graph_wall:.1f} s (DDS, lock-step), harness '
+    lines.append(f'graph wall time {graph_wall:.1f} s ({backend}, lock-step), harness '
                  f'{harness_wall:.1f} s. AS and DSM must agree to {AGREEMENT_M:g} m: same '
                  'babbling, same models, same tasks. RL draws its exploration noise from '
                  "another stream in each (the harness batches all evaluations' noise), so "
@@ -133,14 +142,14 @@ def main(out_dir, seed=0, progress=True):
     graph_dir = os.path.join(out_dir, 'graph')
     os.makedirs(graph_dir, exist_ok=True)
     with open(os.path.join(graph_dir, 'launch.log'), 'w', encoding='utf-8') as log:
-        graph_rows, graph_wall = run_graph(graph_dir, seed, log)
+        graph_rows, graph_wall, backend = run_graph(graph_dir, seed, log)
     harness_dir = os.path.join(out_dir, 'katana')
     result, summary, harness_wall = run_harness(harness_dir, seed, progress)
     table = comparison(graph_rows, result)
-    text = markdown(table, graph_wall, harness_wall)
+    text = markdown(table, graph_wall, harness_wall, backend)
     with open(os.path.join(out_dir, 'demo.md'), 'w', encoding='utf-8') as stream:
         stream.write(text)
-    print('# Reaching error per evaluation: node graph (DDS) vs lock-step harness\n')
+    print(f'# Reaching error per evaluation: node graph ({backend}) vs lock-step harness\n')
     print(text)
     figures = [p for p in toy_paths + list(summary['files']) if str(p).endswith('.png')]
     figures += vision_figures(out_dir, seed)

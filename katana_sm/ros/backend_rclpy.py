@@ -19,7 +19,11 @@ rclpy parses ``--ros-args`` itself (params files, remaps, namespaces). Parameter
 overrides are declared automatically so that the shared :mod:`katana_sm.ros.params`
 code checks names and types the same way as on DDS.
 
-One executor per process serves every node. SIGINT and SIGTERM are ours, not rclpy's:
+One executor per process serves every node: rclpy's ``EventsExecutor`` (C++, in
+``rclpy.experimental`` on Jazzy), which dispatches each event as it comes instead of
+rebuilding a wait set of every entity in Python before each callback (half the round
+trip of the ``SingleThreadedExecutor`` here); ``KATANA_SM_RCLPY_EXECUTOR=single``
+gives the ``SingleThreadedExecutor`` instead. SIGINT and SIGTERM are ours, not rclpy's:
 rclpy's own handlers shut the context down at once and then raise
 ``KeyboardInterrupt`` wherever Python happens to be, even inside rclpy's conversion
 of a message just taken (which then fails as a ``RuntimeError``) or in a callback
@@ -29,6 +33,7 @@ save a checkpoint, to send a last stop command).
 """
 
 import importlib
+import os
 import signal
 import threading
 
@@ -42,6 +47,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 NAME = 'rclpy'
+EXECUTOR_ENV = 'KATANA_SM_RCLPY_EXECUTOR'
 #: The longest the executor waits before looking at signals and shutdown requests again.
 MAX_WAIT_S = 0.1
 
@@ -131,7 +137,23 @@ def init(args=None):
     dds_config.apply_to_this_process()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     _stop.clear()
-    _executor = SingleThreadedExecutor()
+    _executor = make_executor()
+
+
+def make_executor(kind=None):
+    """
+    Return the executor of this process (``events`` by default, or ``single``).
+
+    :param kind: default ``KATANA_SM_RCLPY_EXECUTOR``, else ``events``.
+    :raises ValueError: for another name.
+    """
+    kind = (kind or os.environ.get(EXECUTOR_ENV, '').strip().lower() or 'events')
+    if kind == 'single':
+        return SingleThreadedExecutor()
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    raise ValueError(f"{EXECUTOR_ENV}={kind!r}: expected 'events' or 'single'")
 
 
 def create_node(node_name):

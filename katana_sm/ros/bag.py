@@ -76,13 +76,23 @@ def _duration(ns):
     return QosTime(ns // _NS, ns % _NS)
 
 
-def offered_qos(dds_qos):
+#: The vendor id that Cyclone DDS puts first in every GUID (RTPS 9.3.1.5).
+CYCLONE_VENDOR_ID = b'\x01\x10'
+
+
+def offered_qos(dds_qos, guid=None):
     """
     Return a publisher's DDS QoS as the profile rosbag2 stores (``rosbags.interfaces.Qos``).
 
     As rmw_cyclonedds reports a discovered endpoint: a history the discovery data does
     not carry is ``unknown`` with depth 0, durability other than volatile or
-    transient-local is ``unknown``, missing durations are infinite.
+    transient-local is ``unknown``, missing durations are infinite. The history is not
+    in the standard discovery data: Cyclone DDS announces it in an extension of its
+    own, Fast DDS (rclpy's rmw_fastrtps) does not, and Cyclone's reader then shows its
+    default (keep last 1); so a writer whose GUID is not Cyclone's has an ``unknown``
+    history, as rmw_fastrtps reports one.
+
+    :param guid: the writer's GUID (16 bytes), None if it is not known.
     """
     from cyclonedds.qos import Policy
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
@@ -90,6 +100,8 @@ def offered_qos(dds_qos):
 
     history, depth = QosHistory.UNKNOWN, 0
     policy = dds_qos[Policy.History]
+    if guid is not None and bytes(guid)[:2] != CYCLONE_VENDOR_ID:
+        policy = None
     if policy == Policy.History.KeepAll:
         history = QosHistory.KEEP_ALL
     elif isinstance(policy, Policy.History.KeepLast):
@@ -534,7 +546,7 @@ class BagRecorder:
             endpoint = reader.get_matched_publication_data(handle)
             if endpoint is None:
                 continue
-            profiles.append(offered_qos(endpoint.qos))
+            profiles.append(offered_qos(endpoint.qos, endpoint.key.bytes))
             hashes.append(announced_type_hash(endpoint.qos))
         ros_type = topic.msg_class.__ros_type__
         ours = topic.msg_class.__ros_type_hash__

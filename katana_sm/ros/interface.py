@@ -52,6 +52,18 @@ def _rclpy_importable():
     return True
 
 
+def preferred_backend():
+    """
+    Return the name of the backend a process started now would choose, choosing none.
+
+    :return: ``KATANA_SM_BACKEND`` if set, else ``'rclpy'`` if importable, else ``'dds'``.
+    """
+    wanted = os.environ.get(BACKEND_ENV, '').strip().lower()
+    if wanted:
+        return wanted
+    return 'rclpy' if _rclpy_importable() else 'dds'
+
+
 def select_backend(name=None):
     """
     Return the backend module, choosing it on the first call.

@@ -27,6 +27,27 @@ import re
 
 import yaml
 
+
+class RclYamlLoader(yaml.SafeLoader):
+    """
+    PyYAML's safe loader, reading plain scalars as rcl's parameter parser does.
+
+    YAML 1.1 (PyYAML) reads ``1e-05`` and ``1E5`` as strings, since its floats need a
+    dot; rcl_yaml_param_parser reads any plain scalar that ``strtod`` takes whole as a
+    double, so ``-p vigilance:=1e-05`` is a float under rclpy. So is it here.
+    """
+
+
+RclYamlLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$'),
+    list('-+0123456789.'))
+
+
+def rcl_yaml_load(stream):
+    """Parse YAML ``stream`` (text or file) with :class:`RclYamlLoader`."""
+    return yaml.load(stream, Loader=RclYamlLoader)  # noqa: S506 (a SafeLoader subclass)
+
 _TOKEN = re.compile(r'[A-Za-z_][A-Za-z0-9_]*$')
 _LOG_LEVELS = ('debug', 'info', 'warn', 'warning', 'error', 'fatal', 'unset')
 # Flags that take no value; rcl accepts them and they mean nothing to this backend.
@@ -115,7 +136,7 @@ def parse_ros_args(argv):
         elif item in ('-p', '--param'):
             node, name, text = _split_target(value, item)
             try:
-                parsed = yaml.safe_load(text) if text else ''
+                parsed = rcl_yaml_load(text) if text else ''
             except yaml.YAMLError as err:
                 raise RosArgsError(f'{item} {value!r}: bad YAML value ({err})') from None
             out.params.append((node, name, parsed))

@@ -32,6 +32,7 @@ raise :class:`~katana_sm.core.config.ConfigError` naming the key.
 import re
 
 from katana_sm.core.config import as_dict, ConfigError, flat_names, override
+from katana_sm.ros.names import rcl_yaml_load
 
 import yaml
 
@@ -71,7 +72,7 @@ def load_params_file(path, fully_qualified_name):
     """
     try:
         with open(path, encoding='utf-8') as stream:
-            document = yaml.safe_load(stream)
+            document = rcl_yaml_load(stream)
     except OSError as err:
         raise ConfigError(str(path), f'cannot read params file: {err.strerror}') from None
     except yaml.YAMLError as err:

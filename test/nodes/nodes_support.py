@@ -49,8 +49,8 @@ def node_spec(module, namespace=None, params_files=(), parameters=None, remaps=(
 class NodeProcess(node_harness.NodeProcess):
     """One node as a child process on these tests' domain (see :mod:`node_harness`)."""
 
-    def __init__(self, spec, log_path):
-        super().__init__(spec, log_path, TEST_DOMAIN_ID)
+    def __init__(self, spec, log_path, **env):
+        super().__init__(spec, log_path, TEST_DOMAIN_ID, **env)
 
 
 Probe = node_harness.Probe

@@ -156,3 +156,13 @@ def test_sigint_and_sigterm_stop_a_spinning_node_cleanly(backend, signum):
         process.wait()
     assert process.returncode == 0, err
     assert 'Traceback' not in err
+
+
+@pytest.mark.parametrize('backend', [backend_param(b) for b in sorted(BACKENDS)])
+def test_a_float_written_without_a_dot_is_a_float_on_both_backends_as_in_rcl(backend):
+    # YAML 1.1 reads '1e-05' as a string; rcl reads it as a double, and so must we.
+    result = run_example(backend, '-p', 'dsm.vigilance:=1e-05', '-p', 'rate_hz:=1E2')
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    assert report['dsm']['vigilance'] == 1e-05
+    assert report['params']['rate_hz'] == 100.0
