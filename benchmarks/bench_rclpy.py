@@ -318,6 +318,7 @@ def run(quick=False):
 def echo_main():
     """The raw rclpy echo: every JointState on /bench/ping goes back on /bench/pong."""
     import rclpy
+    from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
@@ -329,8 +330,11 @@ def echo_main():
     executor = EventsExecutor()
     executor.add_node(node)
     try:
-        executor.spin()
-    except (KeyboardInterrupt, Exception):
+        # spin_once in a loop, as our backend does (EventsExecutor.spin() did not
+        # deliver here, nor return on SIGTERM).
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         rclpy.try_shutdown()

@@ -23,6 +23,8 @@ One UDPv4 transport bound to 127.0.0.1 replaces the built-in ones (UDPv4 on ever
 interface and shared memory); discovery is unicast to 127.0.0.1, no multicast.
 maxInitialPeersRange: how many participants of one host and domain the initial peer
 probes (Fast DDS's default, 4, leaves the fifth process of a graph undiscovered).
+initialAnnouncements: 20 at 100 ms (Fast DDS's default: 5), so that processes of a
+graph started together find each other in their first two seconds.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -43,6 +45,16 @@ probes (Fast DDS's default, 4, leaves the fifth process of a graph undiscovered)
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
+          <discovery_config>
+            <!-- A participant that starts while its peers are still starting would
+                 otherwise wait for the next periodic announcement (3 s) -->
+            <initialAnnouncements>
+              <count>20</count>
+              <period>
+                <nanosec>100000000</nanosec>
+              </period>
+            </initialAnnouncements>
+          </discovery_config>
           <metatrafficUnicastLocatorList>
             <locator>
               <udpv4>
