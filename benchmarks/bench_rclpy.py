@@ -138,7 +138,7 @@ def _stop(process):
 
 
 def measure_raw(env, seconds, log):
-    """The raw rclpy round trip: JointState to the echo process and back."""
+    """Time the raw rclpy round trip: JointState to the echo process and back (ms)."""
     from sensor_msgs.msg import JointState
     echo = subprocess.Popen([sys.executable, '-m', 'benchmarks.bench_rclpy', '--echo'],
                             env=env, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
@@ -155,7 +155,7 @@ def measure_raw(env, seconds, log):
 
 
 def measure_controller(checkpoint, env, seconds, log):
-    """joint_states -> command through a dsm_controller on rclpy, in reach."""
+    """Time joint_states -> command through a dsm_controller on rclpy, in reach (ms)."""
     from geometry_msgs.msg import PointStamped
     from katana_sm.core.katana import KatanaArm
     from sensor_msgs.msg import JointState
@@ -316,7 +316,7 @@ def run(quick=False):
 
 
 def echo_main():
-    """The raw rclpy echo: every JointState on /bench/ping goes back on /bench/pong."""
+    """Echo on raw rclpy: every JointState on /bench/ping goes back on /bench/pong."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor

@@ -19,6 +19,8 @@ import importlib
 import os
 import xml.etree.ElementTree as ET
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -54,3 +56,40 @@ def test_every_console_script_points_at_a_callable():
         name, target = (s.strip() for s in entry.split('='))
         module, func = target.split(':')
         assert callable(getattr(importlib.import_module(module), func)), name
+
+
+def _setup_constant(name):
+    tree = ast.parse(open(os.path.join(ROOT, 'setup.py'), encoding='utf-8').read())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], 'id', '') == name:
+            return ast.literal_eval(node.value)
+    raise AssertionError(f'setup.py defines no {name}')
+
+
+def test_the_ros_extra_pins_jazzys_wheels_where_they_exist():
+    from packaging.markers import Marker
+    wheels = _setup_constant('ROS_WHEELS')
+    assert wheels == ('ros-jazzy-rclpy==7.1.6', 'ros-jazzy-common-interfaces==5.3.6',
+                      'ros-jazzy-rmw-fastrtps-cpp==8.4.3')
+    marker = Marker(_setup_constant('ROS_WHEELS_MARKER'))
+    linux = {'platform_system': 'Linux', 'platform_machine': 'x86_64',
+             'platform_python_implementation': 'CPython'}
+    for version, wanted in (('3.9', False), ('3.10', True), ('3.11', True), ('3.13', True),
+                            ('3.14', False)):
+        assert marker.evaluate(dict(linux, python_version=version)) is wanted, version
+    for where in ({'platform_system': 'Darwin', 'platform_machine': 'arm64'},
+                  {'platform_system': 'Windows', 'platform_machine': 'AMD64'},
+                  {'platform_machine': 'aarch64'}):
+        assert not marker.evaluate(dict(linux, python_version='3.11', **where)), where
+    # colcon users get rclpy and the messages from their ROS installation.
+    deps = {e.text for e in ET.parse(os.path.join(ROOT, 'package.xml')).getroot()
+            .findall('exec_depend')}
+    assert {'rclpy', 'std_msgs', 'sensor_msgs', 'trajectory_msgs'} <= deps
+
+
+def test_the_config_dir_is_found_with_ament_index_installed_and_no_workspace_sourced(
+        monkeypatch):
+    from katana_sm import graphs
+    pytest.importorskip('ament_index_python', reason='ament_index_python is not installed')
+    monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
+    assert os.path.isfile(os.path.join(graphs.config_dir(), 'paper.yaml'))

@@ -19,8 +19,9 @@ Each node runs as ``python -m katana_sm.ros.launcher <module> --ros-args ...`` (
 calls the module's ``main(args)``) in its own process group, on the backend it picks
 itself (rclpy where it imports, unless ``KATANA_SM_BACKEND`` says otherwise), with the
 environment of :func:`katana_sm.ros.dds_config.process_environment`: loopback only for
-either middleware unless ``KATANA_SM_DDS_RANGE=subnet``. On Ctrl-C or SIGTERM the launcher sends SIGINT to every
-group, then SIGTERM and finally SIGKILL to those still alive after the grace period.
+either middleware unless ``KATANA_SM_DDS_RANGE=subnet``. On Ctrl-C or SIGTERM the
+launcher sends SIGINT to every group, then SIGTERM and finally SIGKILL to those still
+alive after the grace period.
 On Linux a child also gets SIGTERM if the launcher itself dies, so nothing is orphaned.
 """
 

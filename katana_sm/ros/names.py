@@ -48,6 +48,7 @@ def rcl_yaml_load(stream):
     """Parse YAML ``stream`` (text or file) with :class:`RclYamlLoader`."""
     return yaml.load(stream, Loader=RclYamlLoader)  # noqa: S506 (a SafeLoader subclass)
 
+
 _TOKEN = re.compile(r'[A-Za-z_][A-Za-z0-9_]*$')
 _LOG_LEVELS = ('debug', 'info', 'warn', 'warning', 'error', 'fatal', 'unset')
 # Flags that take no value; rcl accepts them and they mean nothing to this backend.

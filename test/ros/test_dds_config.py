@@ -67,3 +67,46 @@ def test_this_test_run_uses_its_own_domain_and_loopback(loopback_test_domain):
     assert 100 <= loopback_test_domain <= dds_config.MAX_DOMAIN_ID
     assert os.environ['ROS_DOMAIN_ID'] == str(TEST_DOMAIN_ID)
     assert dds_config.discovery_range() == 'localhost'
+
+
+def test_processes_we_start_get_both_middlewares_on_loopback():
+    user = {'FASTRTPS_DEFAULT_PROFILES_FILE': '/home/me/lan.xml', 'ROS_STATIC_PEERS': '10.0.0.7',
+            'RMW_FASTRTPS_USE_QOS_FROM_XML': '1', 'CYCLONEDDS_URI': 'file:///lan.xml',
+            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'PATH': '/usr/bin'}
+    env = dds_config.process_environment(user)
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == dds_config.FASTDDS_PROFILE
+    assert env['SKIP_DEFAULT_XML_FILE'] == '1'
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert env['CYCLONEDDS_URI'] == dds_config.LOCALHOST_XML
+    assert 'ROS_STATIC_PEERS' not in env and 'RMW_FASTRTPS_USE_QOS_FROM_XML' not in env
+    assert env['PATH'] == '/usr/bin'
+    assert user['FASTRTPS_DEFAULT_PROFILES_FILE'] == '/home/me/lan.xml'  # a copy
+
+
+def test_with_the_subnet_opt_in_the_users_own_configuration_applies():
+    user = {dds_config.RANGE_ENV: 'subnet', 'FASTRTPS_DEFAULT_PROFILES_FILE': '/home/me/lan.xml',
+            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'ROS_STATIC_PEERS': '10.0.0.7'}
+    assert dds_config.process_environment(user) == user
+
+
+def test_the_fast_dds_profile_keeps_every_socket_on_127_0_0_1():
+    ns = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    root = ElementTree.parse(dds_config.FASTDDS_PROFILE).getroot()
+    (transport,) = root.findall('.//f:transport_descriptor', ns)
+    assert transport.findtext('f:type', namespaces=ns) == 'UDPv4'
+    assert [a.text for a in transport.findall('f:interfaceWhiteList/f:address', ns)] == \
+        ['127.0.0.1']
+    # More than the processes of any graph here (the demo has 9): Fast DDS's default,
+    # 4, leaves the fifth participant undiscovered.
+    assert int(transport.findtext('f:maxInitialPeersRange', namespaces=ns)) >= 32
+    (participant,) = root.findall('.//f:participant', ns)
+    assert participant.get('is_default_profile') == 'true'
+    rtps = participant.find('f:rtps', ns)
+    assert rtps.findtext('f:useBuiltinTransports', namespaces=ns) == 'false'
+    assert [t.text for t in rtps.findall('f:userTransports/f:transport_id', ns)] == \
+        [transport.findtext('f:transport_id', namespaces=ns)]
+    for where in ('f:builtin/f:metatrafficUnicastLocatorList', 'f:builtin/f:initialPeersList',
+                  'f:defaultUnicastLocatorList'):
+        addresses = [a.text for a in rtps.findall(f'{where}/f:locator/f:udpv4/f:address', ns)]
+        assert addresses == ['127.0.0.1'], where
+    assert rtps.find('f:builtin/f:metatrafficMulticastLocatorList', ns) is None

@@ -125,3 +125,16 @@ def test_node_specs_become_ros_args():
     assert spec.command()[1:4] == ['-m', 'katana_sm.ros.launcher',
                                    'katana_sm.nodes.dsm_controller']
     assert spec.label == 'dsm/ctrl'
+
+
+def test_children_pick_their_own_backend_and_get_the_loopback_configuration(monkeypatch):
+    from katana_sm.ros import dds_config
+    monkeypatch.delenv('KATANA_SM_BACKEND', raising=False)
+    monkeypatch.delenv(dds_config.RANGE_ENV, raising=False)
+    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', '/somewhere/else.xml')
+    env = Launcher([], env={'ROS_DOMAIN_ID': '7'}).env
+    assert 'KATANA_SM_BACKEND' not in env  # rclpy where it imports, as a user's process
+    assert env['ROS_DOMAIN_ID'] == '7'
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == dds_config.FASTDDS_PROFILE
+    monkeypatch.setenv('KATANA_SM_BACKEND', 'dds')
+    assert Launcher([]).env['KATANA_SM_BACKEND'] == 'dds'
