@@ -57,12 +57,9 @@ def _row(case, value, unit='ms', baseline=None, target=None):
 
 
 def _stats(case, times, baseline=None, targets=(None, None)):
-    return [_row(f'{case}, p50', float(np.median(times)),
-                 baseline=None if baseline is None else float(np.median(baseline)),
-                 target=targets[0]),
-            _row(f'{case}, p99', float(np.percentile(times, 99)),
-                 baseline=None if baseline is None else float(np.percentile(baseline, 99)),
-                 target=targets[1])]
+    from benchmarks.bench_latency import _stats as latency_stats
+    return [dict(row, benchmark='rclpy')
+            for row in latency_stats(case, times, 0, baseline, targets)]
 
 
 class Side:

@@ -24,6 +24,7 @@ its domain with an offset of its own, so that they can share one pytest session.
 """
 
 import ctypes
+import importlib
 import os
 import re
 import signal
@@ -33,6 +34,19 @@ import time
 from katana_sm.ros import dds_config, interface
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _rclpy_missing():
+    try:
+        importlib.import_module('rclpy')
+    except ImportError as err:
+        return ('rclpy cannot be imported here (the ROS 2 Jazzy wheels exist for CPython '
+                f'3.10-3.13 on Linux x86_64 only): {err}')
+    return None
+
+
+#: Why rclpy cannot be used in this environment, or None where it can.
+RCLPY_MISSING = _rclpy_missing()
 
 
 def node_env(domain_id, **extra):

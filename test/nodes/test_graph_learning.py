@@ -44,19 +44,22 @@ SHORT_YAML = """
 EVALUATIONS = (0, 300, 600)
 
 
-@pytest.fixture(scope='module')
-def graph_run(tmp_path_factory, loopback_node_domain):
-    """Run the shortened lock-step graph to its end; return the CSV rows and the logs."""
-    tmp = tmp_path_factory.mktemp('graph')
+def run_short_graph(tmp, env_of=None, timeout_s=200.0):
+    """
+    Run the shortened lock-step graph to its end; return the CSV rows and the logs.
+
+    :param env_of: ``env_of(spec)`` gives a node's extra environment (default: none).
+    """
     short = tmp / 'short.yaml'
     short.write_text(SHORT_YAML)
     csv_path = tmp / 'metrics.csv'
-    nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log')
+    nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log',
+                         **(env_of(spec) if env_of else {}))
              for spec in paper_graph([short], csv_path=str(csv_path))]
     conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
     started = time.monotonic()
     try:
-        code = conductor.wait(timeout_s=200.0)
+        code = conductor.wait(timeout_s=timeout_s)
     finally:
         codes = {n.spec.label: n.stop(grace_s=5.0) for n in nodes}
     logs = {n.spec.label: n.log() for n in nodes}
@@ -64,6 +67,12 @@ def graph_run(tmp_path_factory, loopback_node_domain):
         rows = list(csv.DictReader(stream))
     return {'code': code, 'codes': codes, 'rows': rows, 'logs': logs,
             'wall_s': time.monotonic() - started}
+
+
+@pytest.fixture(scope='module')
+def graph_run(tmp_path_factory, loopback_node_domain):
+    """Run the shortened lock-step graph to its end; return the CSV rows and the logs."""
+    return run_short_graph(tmp_path_factory.mktemp('graph'))
 
 
 def by_model(rows, model):

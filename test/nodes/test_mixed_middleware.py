@@ -21,14 +21,12 @@ DSM arm the other way round, the rest on rclpy; the numbers must still be the
 lock-step harness's.
 """
 
-import csv
-
 from katana_sm.experiments.katana import make_config, run_seed
 from katana_sm.graphs import paper_graph
-from nodes_support import NodeProcess
+from node_harness import RCLPY_MISSING
 import numpy as np
 import pytest
-from test_graph_learning import by_model, SHORT, SHORT_YAML
+from test_graph_learning import by_model, run_short_graph, SHORT
 
 pytestmark = [pytest.mark.timeout(300)]
 
@@ -43,25 +41,10 @@ def backend_of(spec):
 
 @pytest.fixture(scope='module')
 def mixed_run(tmp_path_factory, loopback_node_domain):
-    from ros_support import RCLPY_MISSING
     if RCLPY_MISSING is not None:
         pytest.skip(RCLPY_MISSING)
-    tmp = tmp_path_factory.mktemp('mixed')
-    short = tmp / 'short.yaml'
-    short.write_text(SHORT_YAML)
-    csv_path = tmp / 'metrics.csv'
-    nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log',
-                         KATANA_SM_BACKEND=backend_of(spec))
-             for spec in paper_graph([short], csv_path=str(csv_path))]
-    conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
-    try:
-        code = conductor.wait(timeout_s=250.0)
-    finally:
-        codes = {n.spec.label: n.stop(grace_s=5.0) for n in nodes}
-    logs = {n.spec.label: n.log() for n in nodes}
-    with open(csv_path, newline='') as stream:
-        rows = list(csv.DictReader(stream))
-    return {'code': code, 'codes': codes, 'rows': rows, 'logs': logs}
+    return run_short_graph(tmp_path_factory.mktemp('mixed'),
+                           lambda spec: {'KATANA_SM_BACKEND': backend_of(spec)}, 250.0)
 
 
 def test_both_middlewares_are_really_in_the_graph():

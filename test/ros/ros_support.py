@@ -14,27 +14,14 @@
 
 """What the DDS tests share: this run's private domain and the child processes' environment."""
 
-import importlib
 import os
 
 from katana_sm.ros import dds_config
+from node_harness import RCLPY_MISSING  # noqa: F401 (for the tests here)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 TEST_DOMAIN_ID = dds_config.private_domain_id()
-
-
-def _rclpy_missing():
-    try:
-        importlib.import_module('rclpy')
-    except ImportError as err:
-        return ('rclpy cannot be imported here (the ROS 2 Jazzy wheels exist for CPython '
-                f'3.10-3.13 on Linux x86_64 only): {err}')
-    return None
-
-
-#: Why rclpy cannot be used in this environment, or None where it can.
-RCLPY_MISSING = _rclpy_missing()
 
 
 def child_env(backend=None, **extra):
