@@ -41,6 +41,8 @@ from katana_sm.ros import dds_config
 from katana_sm.ros.launcher import NodeSpec
 import numpy as np
 
+#: As katana_sm.ros.backend_rclpy (not imported here: it needs rclpy).
+PUBLICATION_MODE_ENV = 'RMW_FASTRTPS_PUBLICATION_MODE'
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NAMESPACE = '/bench'
 RATE_HZ = 100.0
@@ -279,7 +281,10 @@ def run(quick=False):
     with dds_config.loopback_environment(domain_id), \
             tempfile.TemporaryDirectory(prefix='bench_rclpy_') as tmp:
         env = dds_config.process_environment()
-        env.update(PYTHONPATH=ROOT, KATANA_SM_BACKEND='rclpy', ROS_DOMAIN_ID=str(domain_id))
+        # The raw baseline runs with the publication mode our nodes use.
+        os.environ.setdefault(PUBLICATION_MODE_ENV, 'SYNCHRONOUS')
+        env.update(PYTHONPATH=ROOT, KATANA_SM_BACKEND='rclpy', ROS_DOMAIN_ID=str(domain_id),
+                   **{PUBLICATION_MODE_ENV: os.environ[PUBLICATION_MODE_ENV]})
         env.pop(dds_config.RANGE_ENV, None)
         model, _ = build_model()
         checkpoint = os.path.join(tmp, 'dsm.npz')

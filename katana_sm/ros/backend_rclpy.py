@@ -48,6 +48,8 @@ from rclpy.signals import SignalHandlerOptions
 
 NAME = 'rclpy'
 EXECUTOR_ENV = 'KATANA_SM_RCLPY_EXECUTOR'
+#: rmw_fastrtps's publication mode (SYNCHRONOUS or ASYNCHRONOUS).
+PUBLICATION_MODE_ENV = 'RMW_FASTRTPS_PUBLICATION_MODE'
 #: The longest the executor waits before looking at signals and shutdown requests again.
 MAX_WAIT_S = 0.1
 
@@ -135,6 +137,9 @@ def init(args=None):
     # Loopback unless KATANA_SM_DDS_RANGE=subnet, as on the DDS backend: Fast DDS reads
     # its profile when the first participant is made, i.e. here.
     dds_config.apply_to_this_process()
+    # Fast DDS sends from the publishing thread rather than from its own: measured here,
+    # the paced round trip's p50 0.13-0.19 ms shorter and its p99 halved. Yours wins.
+    os.environ.setdefault(PUBLICATION_MODE_ENV, 'SYNCHRONOUS')
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     _stop.clear()
     _executor = make_executor()

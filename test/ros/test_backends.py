@@ -24,6 +24,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from ros_support import child_env, HERE, RCLPY_MISSING
@@ -166,3 +167,31 @@ def test_a_float_written_without_a_dot_is_a_float_on_both_backends_as_in_rcl(bac
     report = json.loads(result.stdout.strip().splitlines()[-1])
     assert report['dsm']['vigilance'] == 1e-05
     assert report['params']['rate_hz'] == 100.0
+
+
+@needs_rclpy
+def test_a_real_rclpy_node_lists_the_nodes_of_the_dds_backend():
+    # ros_discovery_info, as rmw_cyclonedds publishes it, is where rclpy's graph looks.
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
+    process = subprocess.Popen(
+        [sys.executable, EXAMPLE, '--ros-args', '-r', '__ns:=/demo', '-r', '__node:=talk',
+         '-p', 'count:=1000000', '-p', 'rate_hz:=20.0'],
+        env=child_env(backend='dds'), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        node = Node('lister', context=context)
+        end = time.monotonic() + 30.0
+        names = []
+        while ('talk', '/demo') not in names and time.monotonic() < end:
+            time.sleep(0.1)
+            names = node.get_node_names_and_namespaces()
+        assert ('talk', '/demo') in names, names
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        process.send_signal(signal.SIGINT)
+        process.communicate(timeout=30)
