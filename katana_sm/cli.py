@@ -96,7 +96,7 @@ def cmd_demo(args):
 
 
 def cmd_launch(args):
-    """Start a node graph on the DDS backend until it is done or Ctrl-C/SIGTERM."""
+    """Start a node graph (rclpy where it imports, else DDS) until done or Ctrl-C/SIGTERM."""
     from katana_sm import graphs
     os.makedirs(args.out, exist_ok=True)
     specs = graphs.graph(args.graph, params_files=tuple(args.params),
@@ -118,7 +118,7 @@ def cmd_launch(args):
 
 
 def cmd_record(args):
-    """Record ROS 2 topics from DDS to a rosbag2 bag until Ctrl-C or SIGTERM."""
+    """Record ROS 2 topics (any DDS vendor's) to a rosbag2 bag until Ctrl-C or SIGTERM."""
     from katana_sm.ros import bag
     return bag.run_record(args)
 
@@ -148,7 +148,8 @@ def build_parser():
     rep.add_argument('--quiet', action='store_true', help='no progress bar')
     rep.set_defaults(func=cmd_reproduce)
 
-    lau = sub.add_parser('launch', help='start a node graph on the Cyclone DDS backend')
+    lau = sub.add_parser('launch', help='start a node graph (on rclpy where it imports, '
+                                        'else on the Cyclone DDS backend)')
     lau.add_argument('graph', choices=('paper', 'demo', 'vision'))
     lau.add_argument('--params', action='append', default=[], metavar='FILE',
                      help="ROS 2 parameter file applied after the graph's own")
