@@ -79,5 +79,16 @@ graph started together find each other in their first two seconds.
         </defaultUnicastLocatorList>
       </rtps>
     </participant>
+    <!-- A reliable reader of another vendor (Cyclone DDS) that matches a writer which has
+         published already waits for the writer's heartbeat before it delivers: Fast DDS's
+         default period, 3 s, held a tracker's diagnostics back that long. -->
+    <data_writer profile_name="katana_sm_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

@@ -110,3 +110,17 @@ def test_the_fast_dds_profile_keeps_every_socket_on_127_0_0_1():
         addresses = [a.text for a in rtps.findall(f'{where}/f:locator/f:udpv4/f:address', ns)]
         assert addresses == ['127.0.0.1'], where
     assert rtps.find('f:builtin/f:metatrafficMulticastLocatorList', ns) is None
+
+
+def test_fast_dds_writers_heartbeat_often_enough_for_a_late_cyclone_reader():
+    # A Cyclone reader matching a Fast DDS writer that has published already delivers
+    # only after the writer's next heartbeat: Fast DDS's default period, 3 s, held a
+    # tracker's diagnostics back from a DDS-backend probe that long.
+    ns = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    root = ElementTree.parse(dds_config.FASTDDS_PROFILE).getroot()
+    (writer,) = root.findall('.//f:data_writer', ns)
+    assert writer.get('is_default_profile') == 'true'
+    period = writer.find('f:times/f:heartbeatPeriod', ns)
+    seconds = int(period.findtext('f:sec', '0', ns)) + \
+        int(period.findtext('f:nanosec', '0', ns)) * 1e-9
+    assert 0 < seconds <= 0.2
