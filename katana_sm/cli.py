@@ -16,10 +16,15 @@
 The ``katana-sm`` command line.
 
 ``katana-sm reproduce toy --out DIR [--seed S] [--set key=value ...]``
-``katana-sm reproduce katana --seeds N --out DIR [--set key=value ...]``
-``katana-sm launch paper|demo [--params FILE] [--seed S] [--out DIR] [--record BAG]``
+``katana-sm reproduce katana --seeds N --out DIR [--profile NAME] [--set key=value ...]``
+``katana-sm launch paper|demo [--profile NAME] [--params FILE] [--seed S] [--out DIR]``
+``[--record BAG]``
 ``katana-sm record -o BAG [--storage mcap|sqlite3] [topics ...]``
 ``katana-sm analyze BAG --out DIR``
+``katana-sm ablate [--profile best] --seeds N --out DIR``
+``katana-sm compare DIR [DIR ...] --out DIR``: runs of reproduce katana side by side
+``katana-sm sweep katana|toy --grid key=v1,v2 [--zip] --seeds N --out DIR [--profile NAME]``
+``[--set key=value ...] [--executor local|dask] [--workers N] [--scheduler tcp://HOST:PORT]``
 ``katana-sm demo --out DIR``: the main job on the embedded defaults.
 """
 
@@ -34,6 +39,9 @@ from katana_sm.core.config import ConfigError, parse_assignments
 
 def _reproduce_toy(args):
     from katana_sm.experiments import toy
+    if args.profile is not None:
+        raise ConfigError('profile', 'profiles are for the Katana experiment; the 1-DOF '
+                          'experiment takes --set')
     overrides = parse_assignments(args.set)
     if args.seed is not None:
         overrides['seed'] = args.seed
@@ -43,6 +51,8 @@ def _reproduce_toy(args):
 
 def _reproduce_katana(args):
     overrides = parse_assignments(args.set)
+    if args.profile is not None and (args.body == 'pybullet' or args.vision == 'camera'):
+        raise ConfigError('profile', 'the physics and vision loop takes --set only')
     if args.body == 'pybullet' or args.vision == 'camera':
         # Physics and the camera in the loop: a shorter protocol of its own.
         from katana_sm.experiments import vision_loop
@@ -63,7 +73,7 @@ def _reproduce_katana(args):
     if args.vision is not None:
         overrides['vision'] = args.vision
     return katana.reproduce(args.out, seeds=args.seeds, overrides=overrides,
-                            progress=not args.quiet)
+                            progress=not args.quiet, profile=args.profile)
 
 
 def _print_report(report, paths, out):
@@ -89,6 +99,27 @@ def cmd_reproduce(args):
     return 0
 
 
+def cmd_ablate(args):
+    """Run the ablation of a profile on the static task and print its table."""
+    from katana_sm.experiments import ablation
+    ablation.run(args.out, seeds=args.seeds, profile=args.profile, workers=args.workers,
+                 progress=not args.quiet)
+    _print_report(None, [], args.out)
+    return 0
+
+
+def cmd_compare(args):
+    """Draw runs of ``reproduce katana`` side by side."""
+    from katana_sm.experiments import compare
+    try:
+        files = compare.compare(args.runs, args.out)
+    except compare.CompareError as err:
+        print(f'katana-sm compare: error: {err}', file=sys.stderr)
+        return 2
+    _print_report(None, files, args.out)
+    return 0
+
+
 def cmd_demo(args):
     """Run the main job on the embedded defaults."""
     from katana_sm.experiments import demo
@@ -96,10 +127,12 @@ def cmd_demo(args):
 
 
 def cmd_launch(args):
-    """Start a node graph on the DDS backend until it is done or Ctrl-C/SIGTERM."""
+    """Start a node graph (rclpy where it imports, else DDS) until done or Ctrl-C/SIGTERM."""
     from katana_sm import graphs
     os.makedirs(args.out, exist_ok=True)
-    specs = graphs.graph(args.graph, params_files=tuple(args.params),
+    from katana_sm.profiles import profile_path
+    profile = (profile_path(args.profile),) if args.profile else ()
+    specs = graphs.graph(args.graph, params_files=profile + tuple(args.params),
                          csv_path=os.path.join(args.out, 'metrics.csv'), seed=args.seed)
     env = {'ROS_DOMAIN_ID': str(args.domain_id)} if args.domain_id is not None else None
     if args.record:
@@ -118,7 +151,7 @@ def cmd_launch(args):
 
 
 def cmd_record(args):
-    """Record ROS 2 topics from DDS to a rosbag2 bag until Ctrl-C or SIGTERM."""
+    """Record ROS 2 topics (any DDS vendor's) to a rosbag2 bag until Ctrl-C or SIGTERM."""
     from katana_sm.ros import bag
     return bag.run_record(args)
 
@@ -143,15 +176,22 @@ def build_parser():
     rep.add_argument('--seeds', type=int, default=1, help='number of seeds (katana)')
     rep.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                      help="override a parameter by its dotted name, e.g. 'dsm.vigilance=0.05'")
+    rep.add_argument('--profile', default=None, metavar='NAME',
+                     help='katana: a parameter profile, config/NAME.yaml or a params file '
+                          "(default: the paper's settings)")
     rep.add_argument('--body', default=None, help='katana: kinematic or pybullet')
     rep.add_argument('--vision', default=None, help='katana: truth or camera')
     rep.add_argument('--quiet', action='store_true', help='no progress bar')
     rep.set_defaults(func=cmd_reproduce)
 
-    lau = sub.add_parser('launch', help='start a node graph on the Cyclone DDS backend')
+    lau = sub.add_parser('launch', help='start a node graph (on rclpy where it imports, '
+                                        'else on the Cyclone DDS backend)')
     lau.add_argument('graph', choices=('paper', 'demo', 'vision'))
     lau.add_argument('--params', action='append', default=[], metavar='FILE',
                      help="ROS 2 parameter file applied after the graph's own")
+    lau.add_argument('--profile', default=None, metavar='NAME',
+                     help='a parameter profile, config/NAME.yaml or a params file, applied '
+                          "after the graph's own files and before --params")
     lau.add_argument('--seed', type=int, default=None)
     lau.add_argument('--out', default='results/graph', help='where the recorder writes')
     lau.add_argument('--domain-id', type=int, default=None,
@@ -170,6 +210,25 @@ def build_parser():
     ana = sub.add_parser('analyze', help='recompute the reaching metrics and figures from a bag')
     add_analyze_arguments(ana)
     ana.set_defaults(func=cmd_analyze)
+
+    abl = sub.add_parser('ablate', help="what each of a profile's means does, alone and "
+                                        'without it (static task)')
+    abl.add_argument('--profile', default='best', metavar='NAME')
+    abl.add_argument('--seeds', type=int, default=5)
+    abl.add_argument('--workers', type=int, default=2, help='processes running seeds')
+    abl.add_argument('--out', required=True, help='output directory')
+    abl.add_argument('--quiet', action='store_true', help='no progress bar')
+    abl.set_defaults(func=cmd_ablate)
+
+    com = sub.add_parser('compare', help='runs of `reproduce katana` side by side')
+    com.add_argument('runs', nargs='+', metavar='DIR', help='output directories')
+    com.add_argument('--out', required=True, help='output directory')
+    com.set_defaults(func=cmd_compare)
+
+    from katana_sm.experiments.sweep import add_sweep_arguments
+    add_sweep_arguments(sub.add_parser(
+        'sweep', help='fronts of error against neurons over a grid of parameters and seeds, '
+                      'on local processes or a Dask cluster'))
 
     demo = sub.add_parser('demo', help='run the main job on the embedded defaults')
     demo.add_argument('--out', default='results', help='output directory')

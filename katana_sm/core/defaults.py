@@ -30,7 +30,8 @@ import types
 from katana_sm.core.absolute import ASConfig
 from katana_sm.core.config import check_range
 from katana_sm.core.dsm import DSMConfig
-from katana_sm.core.katana import DEFAULT_STEP_RAD
+from katana_sm.core.katana import (check_links, DEFAULT_STEP_RAD, DEFAULT_TOOL_LENGTH_M,
+                                   KATANA_LINKS_M, KatanaArm, workspace_box)
 from katana_sm.core.reinforcement import RLConfig
 
 #: The run's base seed and its babbling steps in all (before and after the tool).
@@ -44,12 +45,31 @@ class ArmConfig:
     The simulated arm.
 
     :param step: joint displacement per command step (rad).
+    :param base_height_m: height of the shoulder axis above the base frame (m).
+    :param upper_arm_m: shoulder to elbow (m).
+    :param forearm_m: elbow to wrist pitch (m).
+    :param hand_m: wrist pitch to the tool centre point, without a tool (m).
     """
 
     step: float = DEFAULT_STEP_RAD
+    base_height_m: float = KATANA_LINKS_M[0]
+    upper_arm_m: float = KATANA_LINKS_M[1]
+    forearm_m: float = KATANA_LINKS_M[2]
+    hand_m: float = KATANA_LINKS_M[3]
 
     def __post_init__(self):
         check_range('step', self.step, 0.0, 0.5, low_open=True)
+        check_links(self.links)
+
+    @property
+    def links(self):
+        """The geometry as :class:`~katana_sm.core.katana.KatanaArm` takes it."""
+        return (self.base_height_m, self.upper_arm_m, self.forearm_m, self.hand_m)
+
+    def body(self, tool_length=0.0):
+        """Return the arm, its sensor box holding it with the longest tool of the run."""
+        box = workspace_box(max(tool_length, DEFAULT_TOOL_LENGTH_M), links=self.links)
+        return KatanaArm(0.0, self.step, box, self.links)
 
 
 def default_as_config():

@@ -27,7 +27,7 @@ import typing
 from katana_sm.core.babbling import BabblingConfig
 from katana_sm.core.config import check_choice, check_range
 from katana_sm.core.defaults import ArmConfig, SEED, STEPS
-from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, SHOULDER_M
+from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M
 from katana_sm.core.reaching import (make_continuous_task, make_static_task, MEASURES,
                                      scale_points)
 
@@ -75,6 +75,8 @@ class EvalConfig:
         task (its own babbling, independent of ``babble.*`` so the task stays the same
         when the babbling under test changes).
     :param explore_limit: what that exploration does at a limit (``push`` or ``turn``).
+    :param from_step: no evaluation before this babbling step but the tool's and the
+        last (to study the tool without paying for the development before it).
     """
 
     every: int = 1000
@@ -89,6 +91,7 @@ class EvalConfig:
     recovery_factor: float = 1.5
     explore_hold_max: int = 100
     explore_limit: str = 'push'
+    from_step: int = 0
 
     def __post_init__(self):
         check_range('every', self.every, 1, 10 ** 9)
@@ -104,6 +107,7 @@ class EvalConfig:
         check_range('recovery_factor', self.recovery_factor, 1.0, 100.0)
         check_range('explore_hold_max', self.explore_hold_max, 1, 10 ** 6)
         check_choice('explore_limit', self.explore_limit, ('push', 'turn'))
+        check_range('from_step', self.from_step, 0, 10 ** 9)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -131,6 +135,12 @@ class ProtocolConfig:
         return self.tool.at_step <= self.steps
 
 
+def evaluates_at(config, step):
+    """Say whether the protocol evaluates at babbling ``step`` (the tool's step apart)."""
+    ev = config.eval
+    return (step % ev.every == 0 and step >= ev.from_step) or step == config.steps
+
+
 def build_tasks(config, arm, tool_arm, rng_task, rng_static):
     """
     Build the reaching tasks of one seed, with and without the tool.
@@ -149,7 +159,8 @@ def build_tasks(config, arm, tool_arm, rng_task, rng_static):
     def reachable_with_tool(point):
         # A coarse grid of orientations: a posture it finds is exact, so an accepted
         # point is reachable; a few reachable ones may be refused, which is harmless.
-        return tool_arm.inverse(scale_points(point, scale, SHOULDER_M), n_orientations=240)[1]
+        return tool_arm.inverse(scale_points(point, scale, arm.shoulder_m),
+                                n_orientations=240)[1]
     accept = reachable_with_tool if config.has_tool else None
     start = arm.mid_posture()
     explore = BabblingConfig(hold_max=ev.explore_hold_max, limit=ev.explore_limit)
@@ -159,8 +170,8 @@ def build_tasks(config, arm, tool_arm, rng_task, rng_static):
     out = {'scale': float(scale), 'continuous': task, 'static': static,
            'continuous_tool': None, 'static_tool': None}
     if config.has_tool:
-        postures, ok = tool_arm.inverse(scale_points(task.stop_targets, scale, SHOULDER_M))
+        postures, ok = tool_arm.inverse(scale_points(task.stop_targets, scale, arm.shoulder_m))
         assert ok.all(), 'accepted stops must be reachable with the tool'
-        out['continuous_tool'] = task.scaled(scale, SHOULDER_M, postures)
+        out['continuous_tool'] = task.scaled(scale, arm.shoulder_m, postures)
         out['static_tool'] = static.for_body(tool_arm)
     return out

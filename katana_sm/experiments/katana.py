@@ -40,21 +40,23 @@ import queue as queue_module
 import time
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
-from katana_sm.core.babbling import BabblingConfig, GoalBabbling, RandomBabbling
+from katana_sm.core.babbling import (BabblingConfig, exploration_generator, GoalBabbling,
+                                     RandomBabbling)
 from katana_sm.core.config import as_dict, check, check_choice, check_range, override
 from katana_sm.core.defaults import ArmConfig, default_as_config, default_dsm_config, SEED, STEPS
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
-from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, KatanaArm, workspace_box
 from katana_sm.core.metrics import error_stats
+from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.oracle import Oracle, OracleConfig
-from katana_sm.core.protocol import build_tasks, EvalConfig, ToolConfig
-from katana_sm.core.reaching import (ASBatch, DSMBatch, OracleBatch, RLBatch,
+from katana_sm.core.protocol import build_tasks, EvalConfig, evaluates_at, ToolConfig
+from katana_sm.core.reaching import (ASBatch, DSMBatch, NNBatch, OracleBatch, RLBatch,
                                      run_continuous_batch, run_static_batch, StaticTask)
 from katana_sm.core.reinforcement import RLConfig
 import numpy as np
 
-#: The models, in report order.
-MODELS = ('AS', 'DSM', 'RL', 'oracle')
+#: The models, in report order: the paper's three, the nearest-neighbour inverse
+#: reference (learns from DSM's stream) and the oracle.
+MODELS = ('AS', 'DSM', 'RL', 'NN', 'oracle')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,9 +129,26 @@ class KatanaExperimentConfig:
         return self.tool.at_step <= self.steps
 
 
-def make_config(overrides=None):
-    """Return the default configuration with dotted-name ``overrides`` applied."""
-    return override(KatanaExperimentConfig(), overrides or {})
+def harness_groups():
+    """Return the parameter groups of the experiment (``arm``, ``babble``, ``dsm``, ...)."""
+    defaults = KatanaExperimentConfig()
+    return tuple(f.name.rstrip('_') for f in dataclasses.fields(defaults)
+                 if dataclasses.is_dataclass(getattr(defaults, f.name)))
+
+
+def make_config(overrides=None, profile=None):
+    """
+    Return the configuration of a profile with dotted-name ``overrides`` applied.
+
+    :param overrides: e.g. ``{'dsm.vigilance': '0.01'}``, applied last.
+    :param profile: a profile name (``config/<name>.yaml``) or params file; None is
+        the code's defaults, the paper's profile.
+    :raises ConfigError: naming the key (or the profile) that is wrong.
+    """
+    from katana_sm.profiles import harness_overrides
+    values = harness_overrides(profile, harness_groups())
+    values.update(overrides or {})
+    return override(KatanaExperimentConfig(), values)
 
 
 # -- one seed -----------------------------------------------------------------------
@@ -161,13 +180,14 @@ class _Ticker:
 
 def work_units(config):
     """Return the progress units of one seed (babbling steps + evaluation steps)."""
-    n_evals = config.steps // config.eval.every + 1 + (1 if config.has_tool else 0)
+    n_evals = ((config.steps - config.eval.from_step) // config.eval.every + 1
+               + (1 if config.has_tool else 0))
     groups = 2 if config.has_tool else 1
     if config.eval.protocol == 'continuous':
         per_group = config.eval.iterations
     else:
         per_group = config.eval.static_steps
-    return config.steps + n_evals + 4 * groups * per_group
+    return config.steps + n_evals + len(MODELS) * groups * per_group
 
 
 def _tile(task, copies):
@@ -193,11 +213,12 @@ def _evaluate_group(config, body, task_continuous, task_static, snapshots, seed,
     out = {}
     as_models = [s['AS'] for s in snapshots]
     dsm_models = [s['DSM'] for s in snapshots]
+    nn_models = [s['NN'] for s in snapshots]
     if ev.protocol == 'continuous':
         task = task_continuous
         policies = {'AS': ASBatch(as_models), 'DSM': DSMBatch(dsm_models),
                     'RL': RLBatch(body.space, config.rl, _rl_generators(seed, snapshots)),
-                    'oracle': OracleBatch(oracle, 1)}
+                    'NN': NNBatch(nn_models), 'oracle': OracleBatch(oracle, 1)}
         for name in MODELS:
             errors = run_continuous_batch(policies[name], body, task, ev.measure)
             if name == 'oracle':  # it learns nothing: the same at every snapshot
@@ -211,7 +232,7 @@ def _evaluate_group(config, body, task_continuous, task_static, snapshots, seed,
     tiled = _tile(task, n)
     policies = {'AS': ASBatch(as_models, arms), 'DSM': DSMBatch(dsm_models, arms),
                 'RL': RLBatch(body.space, config.rl, _rl_generators(seed, snapshots), arms),
-                'oracle': OracleBatch(oracle, k)}
+                'NN': NNBatch(nn_models, arms), 'oracle': OracleBatch(oracle, k)}
     for name in MODELS:
         if name == 'oracle':
             errors = np.tile(run_static_batch(policies[name], body, task), (n, 1))
@@ -238,48 +259,61 @@ def run_seed(config, seed_index=0, progress=None):
     seed = config.seed + seed_index
     streams = np.random.SeedSequence(seed).spawn(3)
     rng_babble, rng_task, rng_static = (np.random.default_rng(s) for s in streams)
-    box = workspace_box(max(config.tool.length, DEFAULT_TOOL_LENGTH_M))
-    arm = KatanaArm(0.0, config.arm.step, box)
+    arm = config.arm.body(config.tool.length)
     tool_arm = arm.with_tool(config.tool.length)
     tasks = build_tasks(config, arm, tool_arm, rng_task, rng_static)
     as_model = AbsoluteStrategy(arm.space, config.as_)
     dsm = DynamicSensoryMotor(arm.space, config.dsm)
-    if config.babble.mode == 'goal':
-        babbling = GoalBabbling(arm, rng_babble, config.babble, dsm.act)
-    else:
-        babbling = RandomBabbling(arm.space, rng_babble, config.babble)
-    every = config.eval.every
+    reference = NearestInverse(arm.space)
+    learners = {'AS': as_model, 'DSM': dsm, 'NN': reference}
+    # The random babbling drives every arm whose learner does not seek its own goals;
+    # as those arms stay identical, one arm serves them all. The reference learns from
+    # DSM's stream.
+    seekers = config.babble.goal_models if config.babble.mode == 'goal' else ()
+    explorers, feeds = {}, {}
+    for name in seekers:
+        explorers[name] = GoalBabbling(arm, exploration_generator(seed, name), config.babble,
+                                       learners[name].act)
+        feeds[name] = (name, 'NN') if name == 'DSM' else (name,)
+    shared = tuple(n for n in ('AS', 'DSM') if n not in seekers)
+    if shared:
+        explorers['shared'] = RandomBabbling(arm.space, rng_babble, config.babble)
+        feeds['shared'] = shared + (('NN',) if 'DSM' in shared else ())
     snapshots = {False: [], True: []}
 
     def snapshot(step, tool):
         snapshots[tool].append({'step': step, 'tool': tool, 'AS': _copy(as_model),
-                                'DSM': _copy(dsm)})
+                                'DSM': _copy(dsm), 'NN': _copy(reference)})
         tick()
 
     body = arm
-    theta = arm.mid_posture()
+    thetas = {key: arm.mid_posture() for key in explorers}
     tool_on = False
     for step in range(config.steps + 1):
         if config.has_tool and step == config.tool.at_step:
             snapshot(step, False)  # the last evaluation without the tool
             body, tool_on = tool_arm, True
-            if isinstance(babbling, GoalBabbling):
-                babbling.body = tool_arm
+            for explorer in explorers.values():
+                if isinstance(explorer, GoalBabbling):
+                    explorer.body = tool_arm
             # The hand jumps when the tool is taken: the sample stream is broken.
-            as_model.reset()
-            dsm.reset()
+            for model in learners.values():
+                model.reset()
             snapshot(step, True)
-        elif step % every == 0 or step == config.steps:
+        elif evaluates_at(config, step):
             snapshot(step, tool_on)
         if step == config.steps:
             break
-        x = body.forward(theta)
-        command = babbling.command(theta)
-        as_model.learn(theta, command, x)
-        dsm.learn(theta, command, x)
-        theta = body.step(theta, command)
+        for key, explorer in explorers.items():
+            theta = thetas[key]
+            x = body.forward(theta)
+            command = explorer.command(theta)
+            for name in feeds[key]:
+                learners[name].learn(theta, command, x)
+            thetas[key] = body.step(theta, command)
         tick()
     babble_time = time.perf_counter() - started
+    babbling = explorers['DSM' if 'DSM' in explorers else 'shared']
     evaluations = []
     for tool in (False, True):
         group = snapshots[tool]
@@ -293,12 +327,14 @@ def run_seed(config, seed_index=0, progress=None):
             evaluations.append({
                 'step': snap['step'], 'tool': tool,
                 'neurons': {'AS': snap['AS'].n_neurons, 'DSM': snap['DSM'].n_neurons,
-                            'RL': 0, 'oracle': 0},
+                            'RL': 0, 'NN': snap['NN'].n_neurons, 'oracle': 0},
                 'errors': {name: np.asarray(errors[name][j]) for name in MODELS}})
     tick.flush()
     evaluations.sort(key=lambda e: (e['step'], e['tool']))
     return {'seed': seed, 'evaluations': evaluations, 'target_scale': tasks['scale'],
             'blocked_steps': babbling.blocked_steps, 'bounces': babbling.bounces,
+            'goals': {name: [e.goals, e.reached] for name, e in explorers.items()
+                      if isinstance(e, GoalBabbling)},
             'dsm_neurons_per_layer': dsm.neurons_per_layer,
             'babble_time_s': babble_time, 'wall_time_s': time.perf_counter() - started}
 
@@ -414,7 +450,7 @@ def run_seeds(config, seeds=1, progress=None):
         return [f.result() for f in futures]
 
 
-def reproduce(out_dir, seeds=1, overrides=None, progress=True):
+def reproduce(out_dir, seeds=1, overrides=None, progress=True, profile=None):
     """
     Run the 4-DOF experiment and write figures, CSV curves and summaries to ``out_dir``.
 
@@ -422,12 +458,13 @@ def reproduce(out_dir, seeds=1, overrides=None, progress=True):
     :param seeds: number of seeds (run in parallel processes, ``workers`` at a time).
     :param overrides: dotted-name parameter overrides, e.g. ``{'dsm.vigilance': 0.01}``.
     :param progress: show a progress bar on stderr.
+    :param profile: a profile name or params file (see :func:`make_config`).
     :return: the summary (also written as ``summary.json``), with ``files`` written.
     :raises ConfigError: for an unknown parameter or a bad value.
     """
     from katana_sm.experiments import katana_figures
     from tqdm import tqdm
-    config = make_config(overrides)
+    config = make_config(overrides, profile)
     os.makedirs(out_dir, exist_ok=True)
     started = time.perf_counter()
     total = work_units(config) * int(seeds)
@@ -436,6 +473,7 @@ def reproduce(out_dir, seeds=1, overrides=None, progress=True):
         results = run_seeds(config, seeds, bar.update)
     wall = time.perf_counter() - started
     summary = katana_figures.summarise(results, config, wall)
+    summary['profile'] = 'paper' if profile is None else str(profile)
     files = katana_figures.write_all(results, summary, config, out_dir)
     summary['files'] = files
     return summary

@@ -44,10 +44,11 @@ SHORT_YAML = """
 EVALUATIONS = (0, 300, 600)
 
 
-def run_paper_graph(tmp, params, timeout_s):
+def run_paper_graph(tmp, params, timeout_s, env_of=None):
     """
     Run the paper's graph with ``params`` files (``{name: YAML}``) to the task's end.
 
+    :param env_of: ``env_of(spec)`` gives a node's extra environment (default: none).
     :return: the conductor's exit code, every node's, the CSV rows, the logs, the wall time.
     """
     files = []
@@ -55,7 +56,8 @@ def run_paper_graph(tmp, params, timeout_s):
         (tmp / name).write_text(text)
         files.append(tmp / name)
     csv_path = tmp / 'metrics.csv'
-    nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log')
+    nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log',
+                         **(env_of(spec) if env_of else {}))
              for spec in paper_graph(files, csv_path=str(csv_path))]
     conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
     started = time.monotonic()
@@ -70,11 +72,15 @@ def run_paper_graph(tmp, params, timeout_s):
             'wall_s': time.monotonic() - started}
 
 
+def run_short_graph(tmp, env_of=None, timeout_s=200.0):
+    """Run the shortened lock-step graph to its end (see :func:`run_paper_graph`)."""
+    return run_paper_graph(tmp, {'short.yaml': SHORT_YAML}, timeout_s, env_of)
+
+
 @pytest.fixture(scope='module')
 def graph_run(tmp_path_factory, loopback_node_domain):
     """Run the shortened lock-step graph to its end; return the CSV rows and the logs."""
-    return run_paper_graph(tmp_path_factory.mktemp('graph'), {'short.yaml': SHORT_YAML},
-                           timeout_s=200.0)
+    return run_short_graph(tmp_path_factory.mktemp('graph'))
 
 
 def by_model(rows, model):
