@@ -18,12 +18,18 @@ A reaching experiment's messages into a :class:`~katana_sm.core.recorder.StopRec
 The one piece the live ``metrics_recorder`` node and the bag analysis share, so that
 they compute the same numbers from the same messages: each arm's ``hand_position``,
 each controller's ``metrics`` (its neuron count and model name) and the reaching
-task's ``/experiment/events``.
+task's ``/experiment/events``. A stop is measured with each arm's hand sample nearest
+its stamp within ``tolerance_s`` (:class:`~katana_sm.core.recorder.StopRecorder`),
+live and in a bag alike.
 """
 
-from katana_sm.core.recorder import StopRecorder
+from katana_sm.core.recorder import DEFAULT_TOLERANCE_S, StopRecorder
 from katana_sm.nodes._edge import BadMessage, read_diagnostics, read_point, stamp_ns
 import numpy as np
+
+#: The recorder's row, in the column order of its CSV (the live one and the bag's).
+CSV_FIELDS = ('step', 'tool', 'model', 'stops', 'missing', 'neurons', 'mean_m', 'median_m',
+              'p90_m')
 
 
 class MetricsFeed:
@@ -31,18 +37,35 @@ class MetricsFeed:
     Feed messages to a stop recorder; rows come out when an evaluation ends.
 
     :param arms: arm namespaces, e.g. ``('/as', '/dsm', '/rl')``.
+    :param tolerance_s: largest distance (s) between a stop's stamp and the hand
+        sample that measures it.
     """
 
-    def __init__(self, arms):
+    def __init__(self, arms, tolerance_s=DEFAULT_TOLERANCE_S):
         self.arms = [a.rstrip('/') for a in arms]
         self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
-        self.recorder = StopRecorder(self.arms)
+        self.recorder = StopRecorder(self.arms, tolerance_s=tolerance_s)
         #: ``(step, tool)`` of an evaluation that started and has not ended, or None.
         self.open_evaluation = None
 
     def hand(self, arm, msg):
-        """Take a ``geometry_msgs/PointStamped`` hand of ``arm``; raise BadMessage if malformed."""
-        self.recorder.hand(arm, stamp_ns(msg.header), read_point(msg, 'hand_position'))
+        """
+        Take a ``geometry_msgs/PointStamped`` hand of ``arm``.
+
+        :return: the rows of evaluations this sample completed (usually ``[]``).
+        :raises BadMessage: for a malformed message.
+        """
+        return self._named(self.recorder.hand(arm, stamp_ns(msg.header),
+                                              read_point(msg, 'hand_position')))
+
+    def flush(self):
+        """Return the rows of ended evaluations whose last hands never came (at the end)."""
+        return self._named(self.recorder.flush())
+
+    def _named(self, rows):
+        for row in rows:
+            row['model'] = self.models.get(row['model'], row['model'])
+        return rows
 
     def metrics(self, arm, msg):
         """Take a controller's ``metrics`` (``diagnostic_msgs/DiagnosticArray``)."""
@@ -53,9 +76,10 @@ class MetricsFeed:
 
     def event(self, msg):
         """
-        Take a reaching task's event; return the rows of an evaluation that just ended.
+        Take a reaching task's event; return the rows of evaluations it completed.
 
-        :return: one row per model (named as the controllers report), or ``[]``.
+        :return: one row per model and evaluation (named as the controllers report), or
+            ``[]``; an evaluation's rows come once its hands have passed its last stop.
         :raises BadMessage: for a malformed event.
         """
         events = read_diagnostics(msg).get('reaching_task')
@@ -65,16 +89,14 @@ class MetricsFeed:
         try:
             if kind == 'start':
                 self.open_evaluation = (int(events['step']), events['tool'] == 'True')
-                self.recorder.start(*self.open_evaluation)
+                return self._named(self.recorder.start(*self.open_evaluation))
             elif kind == 'stop':
                 target = np.array([float(events[k]) for k in ('x', 'y', 'z')])
                 self.recorder.stop(int(events['stamp_ns']), target)
             elif kind == 'end':
                 rows = self.recorder.end()
                 self.open_evaluation = None
-                for row in rows:
-                    row['model'] = self.models.get(row['model'], row['model'])
-                return rows
+                return self._named(rows)
         except (KeyError, ValueError) as err:
             raise BadMessage(f'malformed event {events}: {err}') from None
         return []

@@ -20,39 +20,81 @@ of each arm (stamped), the task's events (an evaluation starts, a stop ends at
 a stamp with a target, the evaluation ends) and each model's neuron count; it
 returns one row per evaluation and model: the errors at the stops, their mean,
 median and 90th percentile, and the neurons.
+
+A stop is measured with each arm's hand sample **nearest the stop's stamp**, among
+the samples received before the evaluation ends, if it lies within
+``tolerance_s`` of it; otherwise the stop counts as missing. In lock-step every
+stamp is the simulated time of one arm step, so the nearest sample is the one of
+the same stamp; in real time the stop carries the conductor's clock and the hand
+the arm's (or the tracker's), which never coincide: both are the ROS time the
+nodes stamp with (simulated time under ``use_sim_time``). As each arm's samples
+arrive in stamp order, a stop is settled for an arm as soon as one of its samples
+at or after the stop's stamp has arrived, or, for an arm that has gone quiet, once
+any arm's samples are :data:`SETTLE_S` past it. An evaluation's rows come out when
+it has ended and all its stops are settled (so a hand sample that arrives after the
+end event, from a loaded arm, still counts), and at the latest when the next
+evaluation starts or :meth:`StopRecorder.flush` is called. The live recorder and
+the bag analysis apply this same rule to the same messages in the same order, so
+they give the same rows.
 """
 
+import bisect
+
 import numpy as np
+
+#: Default largest distance (s) between a stop's stamp and the hand sample that
+#: measures it: five periods of the default 100 Hz arm, three of a 30 Hz camera.
+DEFAULT_TOLERANCE_S = 0.05
+#: An arm whose samples stay this far (s of stamps) behind the others' is given up on.
+SETTLE_S = 1.0
 
 
 class StopRecorder:
     """
-    Pair each stop's target with every arm's hand at the stop's stamp.
+    Pair each stop's target with every arm's hand sample nearest the stop's stamp.
 
     :param arms: arm names (e.g. ``['AS', 'DSM', 'RL']``).
     :param history: hand samples kept per arm (a stop event may arrive before
         or after the hand it refers to).
+    :param tolerance_s: largest distance (s) between a stop's stamp and the hand
+        sample that measures it; 0 asks for the same stamp.
     """
 
-    def __init__(self, arms, history=4096):
+    def __init__(self, arms, history=4096, tolerance_s=DEFAULT_TOLERANCE_S):
+        if not tolerance_s >= 0:
+            raise ValueError(f'tolerance_s must be >= 0, got {tolerance_s!r}')
         self.arms = list(arms)
         self.history = int(history)
-        self._hands = {a: {} for a in self.arms}
+        self.tolerance_ns = int(round(float(tolerance_s) * 1e9))
+        self._stamps = {a: [] for a in self.arms}   # sorted
+        self._hands = {a: {} for a in self.arms}    # stamp -> xyz
         self._neurons = dict.fromkeys(self.arms, 0)
         self._eval = None
         self._waiting = []
+        self._ended = []
+        self._newest = None
         self.rows = []
 
     def hand(self, arm, stamp_ns, xyz):
-        """Record ``arm``'s hand at ``stamp_ns``."""
+        """
+        Record ``arm``'s hand at ``stamp_ns``.
+
+        :return: the rows of evaluations this sample completed (usually ``[]``).
+        """
         if arm not in self._hands:
             return
-        hands = self._hands[arm]
-        hands[int(stamp_ns)] = np.asarray(xyz, dtype=float)
-        if len(hands) > self.history:
-            for key in sorted(hands)[:len(hands) - self.history]:
-                del hands[key]
+        stamp = int(stamp_ns)
+        hands, stamps = self._hands[arm], self._stamps[arm]
+        if stamp not in hands:
+            bisect.insort(stamps, stamp)
+        hands[stamp] = np.asarray(xyz, dtype=float)
+        if len(stamps) > self.history:
+            for old in stamps[:len(stamps) - self.history]:
+                del hands[old]
+            del stamps[:len(stamps) - self.history]
+        self._newest = stamp if self._newest is None else max(self._newest, stamp)
         self._resolve()
+        return self._collect()
 
     def neurons(self, arm, count):
         """Record the latest neuron count reported by ``arm``'s model."""
@@ -60,9 +102,15 @@ class StopRecorder:
             self._neurons[arm] = int(count)
 
     def start(self, step, tool, label=''):
-        """Start an evaluation after ``step`` babbling steps (``tool``: with the tool)."""
+        """
+        Start an evaluation after ``step`` babbling steps (``tool``: with the tool).
+
+        :return: the rows of the evaluations still open, which this closes.
+        """
+        rows = self.flush()
         self._eval = {'step': int(step), 'tool': bool(tool), 'label': label,
                       'errors': {a: {} for a in self.arms}, 'stops': 0}
+        return rows
 
     def stop(self, stamp_ns, target):
         """End a stop at ``stamp_ns``, the target being at ``target``."""
@@ -74,24 +122,51 @@ class StopRecorder:
                               'target': np.asarray(target, dtype=float), 'eval': self._eval})
         self._resolve()
 
-    def _resolve(self):
+    def nearest(self, arm, stamp_ns):
+        """
+        Return ``(stamp, settled)``: ``arm``'s sample nearest ``stamp_ns``, within the tolerance.
+
+        ``stamp`` is None when no sample received so far lies within the tolerance; of two
+        as near, the earlier. ``settled`` says that no later sample can be nearer (one at
+        or after ``stamp_ns`` has arrived).
+        """
+        stamps = self._stamps[arm]
+        i = bisect.bisect_left(stamps, stamp_ns)
+        near = [s for s in stamps[max(0, i - 1):i + 1] if abs(s - stamp_ns) <= self.tolerance_ns]
+        best = min(near, key=lambda s: (abs(s - stamp_ns), s)) if near else None
+        return best, i < len(stamps)
+
+    def _measure(self, stop, arm, final):
+        """Measure ``stop`` on ``arm`` if its sample is settled (or ``final``); return if done."""
+        stamp, settled = self.nearest(arm, stop['stamp'])
+        given_up = self._newest is not None and \
+            self._newest > stop['stamp'] + self.tolerance_ns + int(SETTLE_S * 1e9)
+        if not (settled or final or given_up):
+            return False
+        if stamp is not None:
+            stop['eval']['errors'][arm][stop['index']] = float(
+                np.linalg.norm(self._hands[arm][stamp] - stop['target']))
+        stop['done'].add(arm)
+        return True
+
+    def _resolve(self, final=False):
         still = []
         for stop in self._waiting:
             for arm in self.arms:
-                hand = self._hands[arm].get(stop['stamp'])
-                if arm not in stop['done'] and hand is not None:
-                    stop['eval']['errors'][arm][stop['index']] = float(
-                        np.linalg.norm(hand - stop['target']))
-                    stop['done'].add(arm)
+                if arm not in stop['done']:
+                    self._measure(stop, arm, final)
             if len(stop['done']) < len(self.arms):
                 still.append(stop)
         self._waiting = still
 
     def end(self):
         """
-        End the evaluation; return its rows (one per arm), also kept in :attr:`rows`.
+        End the evaluation; return the rows (one per arm) of those now complete.
 
-        A stop whose hand never arrived counts as missing (``missing`` in the row).
+        An evaluation is complete once each of its stops is settled on every arm; its
+        rows are returned then, by this call, by :meth:`hand`, :meth:`start` or
+        :meth:`flush`, and kept in :attr:`rows`. A stop with no hand sample within the
+        tolerance counts as missing (``missing`` in the row).
         """
         ev, self._eval = self._eval, None
         if ev is None:
@@ -100,7 +175,28 @@ class StopRecorder:
         # the whole evaluation; at its start a controller's report may still be on
         # its way (it comes from another publisher than the task's start event).
         ev['neurons'] = dict(self._neurons)
-        self._waiting = [w for w in self._waiting if w['eval'] is not ev]
+        self._ended.append(ev)
+        return self._collect()
+
+    def flush(self):
+        """Settle every stop of the ended evaluations with what has arrived; return their rows."""
+        if self._ended:
+            open_eval = [w for w in self._waiting if w['eval'] is self._eval]
+            self._waiting = [w for w in self._waiting if w['eval'] is not self._eval]
+            self._resolve(final=True)
+            self._waiting = open_eval
+        return self._collect()
+
+    def _collect(self):
+        """Return (and keep) the rows of the ended evaluations complete, in order."""
+        rows = []
+        pending = {id(w['eval']) for w in self._waiting}
+        while self._ended and id(self._ended[0]) not in pending:
+            rows += self._rows(self._ended.pop(0))
+        self.rows.extend(rows)
+        return rows
+
+    def _rows(self, ev):
         rows = []
         for arm in self.arms:
             measured = ev['errors'][arm]
@@ -115,5 +211,4 @@ class StopRecorder:
                 row.update(mean_m=None, median_m=None, p90_m=None)
             row['errors_m'] = errors.tolist()
             rows.append(row)
-        self.rows.extend(rows)
         return rows

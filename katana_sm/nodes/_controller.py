@@ -26,14 +26,37 @@ to ``<position_controller>/commands``, or a one-point trajectory to
 A cycle runs when a go signal (a babbling command, or a target when reaching)
 has arrived and the arm's state is newer than at the last cycle; in
 ``mode: lockstep`` the hand and the target must carry the joint state's stamp,
-in ``realtime`` the hand must be within ``sync_tolerance_s`` of it. With no fresh
+in ``realtime`` the hand must be newer than at the last cycle too, and within
+``sync_tolerance_s`` of the joint state (so that a posture is never paired with
+the previous period's hand). With no fresh
 joint state the controller sends nothing and waits (a warning says so), and it
 resumes when the arm comes back; in real time, cycles further apart than
 ``stream_gap_s`` (default three control periods) break the model's sample
 stream, so no law is learned across a gap in the inputs.
 
+The controller is safe by itself, not only behind a safe arm (a real arm's
+ros2_control forward controllers hold the last command, clamp nothing and have
+no watchdog); see :mod:`katana_sm.core.controller`. It never commands a joint
+faster than ``controller.speed_limits`` (the Katana's 2.21/1.19/1.19/2.21 rad/s by
+default) nor past or further into a joint limit, and a ``step`` that
+``controller.rate_hz`` would send faster than a limit is refused at start, naming
+both. In real time, when no command could be sent for ``controller.input_timeout_s``
+(ten periods by default: 0.1 s at 100 Hz) because an input went stale, it sends
+the stop (zero velocity; on a position or trajectory interface, the current
+posture held), at most one period later, and names the stale input. It sends the
+stop too when it shuts down (SIGINT, SIGTERM, the end of a launch) and when its
+step raises, before the exception ends the node. A SIGKILLed controller can send
+nothing: that case is the arm's own watchdog's.
+
 The model's checkpoint (``checkpoint`` parameter) is loaded at start if the file
-exists, and saved every ``checkpoint_period_s`` and at shutdown, atomically.
+exists, and saved every ``checkpoint_period_s`` and at shutdown, atomically. A
+checkpoint whose model configuration (the ``as.*``, ``dsm.*`` or ``rl.*`` values, and
+the ``step`` of its sensorimotor space) differs from the declared one is refused at
+start, naming every differing key, unless ``checkpoint_overrides: true`` keeps the
+checkpoint's configuration (with a warning naming them). What was loaded and from
+where is logged. A controller that did not start (a bad parameter, a refused
+checkpoint) writes nothing, and one whose step raised does not save its model
+(the periodic save before the failure stays).
 ``thread_priority`` (1-99; 0, the default, leaves scheduling alone) runs the
 process under ``SCHED_FIFO``, as ros2_control's controller manager does, which
 keeps the latency's tail short on a loaded machine; without the privilege it
@@ -42,20 +65,20 @@ warns and carries on.
 
 import os
 
-from katana_sm.core.checkpoint import load_checkpoint, save_checkpoint
-from katana_sm.core.config import check_choice, check_range
-from katana_sm.core.controller import ControllerConfig, ControllerCore
+from katana_sm.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from katana_sm.core.config import as_dict, check_choice, check_range, config_differences
+from katana_sm.core.controller import check_speed, ControllerConfig, ControllerCore
+from katana_sm.core.defaults import ArmConfig, MODEL_DEFAULTS
 from katana_sm.core.katana import JOINT_NAMES, katana_space
 from katana_sm.core.models import build_model
-from katana_sm.experiments.katana import KatanaExperimentConfig
 from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_float_array,
                                    read_array, read_joint_positions, read_point, stamp_ns)
 from katana_sm.ros.interface import Node
 from katana_sm.ros.realtime import set_thread_priority
 import numpy as np
 
-#: Config group of each model in parameter names and its default (the harness's).
-_GROUPS = {'AS': ('as', 'as_'), 'DSM': ('dsm', 'dsm'), 'RL': ('rl', 'rl')}
+#: Config group of each model in parameter names.
+_GROUPS = {'AS': 'as', 'DSM': 'dsm', 'RL': 'rl'}
 
 
 class ControllerNode(Node):
@@ -68,19 +91,18 @@ class ControllerNode(Node):
 
     def __init__(self, model_name, node_name):
         super().__init__(node_name)
-        group, attr = _GROUPS[model_name]
-        defaults = KatanaExperimentConfig()
-        model_config = self.declare_config(getattr(defaults, attr), group + '.')
+        group = _GROUPS[model_name]
+        model_config = self.declare_config(MODEL_DEFAULTS[model_name](), group + '.')
         self.control = self.declare_config(ControllerConfig(), 'controller.')
         p = self.declare_parameters({
             'seed': 0,
-            'step': defaults.arm.step,
+            'step': ArmConfig().step,
             'mode': 'realtime',
-            'state_timeout_s': 0.5,
             'sync_tolerance_s': 0.1,
             'stream_gap_s': 0.0,
             'checkpoint': '',
             'checkpoint_period_s': 60.0,
+            'checkpoint_overrides': False,
             'metrics_period_s': 0.5,
             'thread_priority': 0,
             'velocity_controller': 'forward_velocity_controller',
@@ -89,7 +111,6 @@ class ControllerNode(Node):
         })
         check_choice('mode', p['mode'], ('lockstep', 'realtime'))
         check_range('step', p['step'], 0.0, 0.5, low_open=True)
-        check_range('state_timeout_s', p['state_timeout_s'], 0.0, 3600.0, low_open=True)
         check_range('sync_tolerance_s', p['sync_tolerance_s'], 0.0, 3600.0)
         check_range('stream_gap_s', p['stream_gap_s'], 0.0, 3600.0)
         check_range('checkpoint_period_s', p['checkpoint_period_s'], 0.0, 1e6, low_open=True)
@@ -102,25 +123,26 @@ class ControllerNode(Node):
         self._gap_ns = int(1e9 * (p['stream_gap_s'] or 3.0 / self.control.rate_hz))
         self._sync_ns = int(1e9 * p['sync_tolerance_s'])
         self.joint_names = list(JOINT_NAMES)
+        # Before anything is read or sent: a step the rate would send too fast is refused.
+        check_speed(p['step'], self.control, self.joint_names)
         space = katana_space(p['step'])
-        self.checkpoint = p['checkpoint']
+        self.checkpoint = os.path.abspath(p['checkpoint']) if p['checkpoint'] else ''
+        self._step_failed = False
         rng = np.random.default_rng(p['seed'])
-        if self.checkpoint and os.path.exists(self.checkpoint):
-            # A corrupt or foreign file stops the node here, naming the file.
-            model = load_checkpoint(self.checkpoint, expected_model=model_name,
-                                    **({'rng': rng} if model_name == 'RL' else {}))
-            self.logger.info(f'{model_name} restored from {self.checkpoint} '
-                             f'({model.n_neurons} neurons)')
-        else:
-            model = build_model(model_name, space, model_config, rng=rng)
-        self.core = ControllerCore(model, self.control)
+        model = self._load_or_build(model_name, group, model_config, space, rng)
+        self.core = ControllerCore(model, self.control, realtime=not self.lockstep,
+                                   joint_names=self.joint_names)
 
         self._theta = None      # (positions, stamp_ns, received_s)
-        self._hand = None       # (xyz, stamp_ns)
+        self._hand = None       # (xyz, stamp_ns, received_s)
         self._babble = None     # pending babbling command
         self._target = None     # (xyz, stamp_ns, fresh)
+        #: When each input last arrived (s, this node's clock), to name a stale one.
+        self._received = {}
         self._last_cycle_ns = None
+        self._last_hand_ns = None
         self._cycles = 0
+        self.stopped_because = ''
 
         iface = self.control.interface
         if iface == 'velocity':
@@ -145,6 +167,9 @@ class ControllerNode(Node):
                                  self.on_target)
         self.create_subscription('std_msgs/msg/String', '/experiment/phase', self.on_phase)
         self.create_timer(p['metrics_period_s'], self.publish_metrics)
+        if not self.lockstep:
+            # In lock-step the arm moves one period per command: nothing goes stale.
+            self.create_timer(self.control.period_s, self.watch_inputs)
         if self.checkpoint:
             self.create_timer(p['checkpoint_period_s'], self.save)
         if p['thread_priority']:
@@ -154,6 +179,38 @@ class ControllerNode(Node):
                 self.logger.warning(why_not)
             else:
                 self.logger.info(f"SCHED_FIFO priority {p['thread_priority']}")
+
+    def _load_or_build(self, model_name, group, model_config, space, rng):
+        """Return the checkpoint's model if the file exists (and agrees), else a fresh one."""
+        path = self.checkpoint
+        if not path or not os.path.exists(path):
+            model = build_model(model_name, space, model_config, rng=rng)
+            where = (f'; it will be saved to {path}' if path else '; no checkpoint is kept')
+            self.logger.info(f'{model_name}: a fresh model, {group}.* = '
+                             f'{as_dict(model_config)}, step {space.step} rad{where}')
+            return model
+        # A corrupt or foreign file stops the node here, naming the file.
+        model = load_checkpoint(path, expected_model=model_name,
+                                **({'rng': rng} if model_name == 'RL' else {}))
+        differences = config_differences(model_config, model.config, group + '.')
+        if model.space.step != space.step:
+            differences.append(('step', space.step, model.space.step))
+        elif any(not np.array_equal(v, model.space.to_arrays()[k])
+                 for k, v in space.to_arrays().items()):
+            differences.append(('the sensorimotor space (joint limits, workspace box)',
+                                "this arm's", 'another'))
+        said = '; '.join(f'{key}: declared {mine!r}, checkpoint {theirs!r}'
+                         for key, mine, theirs in differences)
+        if differences and not self.params['checkpoint_overrides']:
+            raise CheckpointError(path, f'its model configuration differs from the declared '
+                                        f"one ({said}); declare the checkpoint's values, "
+                                        'or set checkpoint_overrides: true to keep them')
+        if differences:
+            self.logger.warning("checkpoint_overrides: keeping the checkpoint's "
+                                f'configuration over the declared one ({said})')
+        self.logger.info(f'{model_name} restored from {path} ({model.n_neurons} neurons), '
+                         f'{group}.* = {as_dict(model.config)}, step {model.space.step} rad')
+        return model
 
     # -- inputs ----------------------------------------------------------------------------
 
@@ -167,6 +224,7 @@ class ControllerNode(Node):
         except BadMessage as err:
             return self._drop('joint_states', err)
         self._theta = (theta, stamp_ns(msg.header), self.now_s())
+        self._received['joint_states'] = self._theta[2]
         self.try_cycle()
 
     def on_hand(self, msg):
@@ -174,6 +232,7 @@ class ControllerNode(Node):
             self._hand = (read_point(msg, 'hand_position'), stamp_ns(msg.header))
         except BadMessage as err:
             return self._drop('hand_position', err)
+        self._received['hand_position'] = self.now_s()
         self.try_cycle()
 
     def on_babble(self, msg):
@@ -181,6 +240,7 @@ class ControllerNode(Node):
             self._babble = read_array(msg, len(self.joint_names), 'babble_commands', -1.0, 1.0)
         except BadMessage as err:
             return self._drop('babble_commands', err)
+        self._received['babble_commands'] = self.now_s()
         self.try_cycle()
 
     def on_target(self, msg):
@@ -188,6 +248,7 @@ class ControllerNode(Node):
             self._target = (read_point(msg, 'target_position'), stamp_ns(msg.header), True)
         except BadMessage as err:
             return self._drop('target_position', err)
+        self._received['/target_position'] = self.now_s()
         self.try_cycle()
 
     def on_phase(self, msg):
@@ -201,6 +262,8 @@ class ControllerNode(Node):
             # A babbling command or target of the other phase is stale now.
             if phase == 'reach':
                 self._babble = None
+            else:
+                self._target = None
             self.publish_metrics()
         self.try_cycle()
 
@@ -211,7 +274,7 @@ class ControllerNode(Node):
         if self._theta is None or self._hand is None:
             return None
         theta, stamp, received_s = self._theta
-        if self.now_s() - received_s > self.params['state_timeout_s'] and not self.lockstep:
+        if self.now_s() - received_s > self.control.timeout_s and not self.lockstep:
             self.logger.warning('no fresh joint_states: waiting for the arm',
                                 throttle_duration_sec=5.0)
             return None
@@ -220,62 +283,131 @@ class ControllerNode(Node):
         hand, hand_stamp = self._hand
         if self.lockstep and hand_stamp != stamp:
             return None
+        if not self.lockstep and self._last_hand_ns is not None and \
+                hand_stamp <= self._last_hand_ns:
+            # The arm's new state came before its new hand: a cycle now would pair this
+            # posture with the last period's hand, so every law and reward would be
+            # learned one period out of step. Wait for the hand.
+            return None
         if not self.lockstep and abs(hand_stamp - stamp) > self._sync_ns:
             self.logger.warning('hand_position and joint_states are out of sync: waiting',
                                 throttle_duration_sec=5.0)
             return None
-        return theta, hand, stamp
+        return theta, hand, stamp, hand_stamp
 
     def try_cycle(self):
+        """Run a cycle if its inputs are there; an exception in it stops the arm first."""
+        try:
+            self._cycle()
+        except Exception as err:
+            self._step_failed = True
+            self.logger.error(f'the control step raised {type(err).__name__}: {err}; '
+                              'stopping the arm')
+            self.stop_arm('the control step raised')
+            raise
+
+    def _cycle(self):
         phase = self.core.phase
         if phase is None:
             return
+        go = '/target_position' if phase == 'reach' else 'babble_commands'
         if phase == 'reach':
             if self._target is None or not self._target[2]:
                 return
         elif self._babble is None:
             return
+        if not self.lockstep and \
+                self.now_s() - self._received.get(go, -np.inf) > self.control.timeout_s:
+            return  # the babbling or the task went quiet: watch_inputs stops the arm
         state = self._state()
         if state is None:
             return
-        theta, hand, stamp = state
+        theta, hand, stamp, hand_stamp = state
         if not self.lockstep and self._last_cycle_ns is not None and \
                 stamp - self._last_cycle_ns > self._gap_ns:
             # In lock-step the stamps jump over an evaluation, after which the arm is
             # put back where it was; in real time a gap breaks the sample stream.
             self.core.model.reset()
+        # In lock-step each babbling command or target is one tick, used once. In real
+        # time every new state of the arm is a cycle, with the latest command or target
+        # (while fresh): the arm applies the command until the next one anyway, and a
+        # state with no cycle would let it move two steps where the model learns one.
         if phase == 'reach':
             target, target_stamp, _ = self._target
             if self.lockstep and target_stamp != stamp:
                 return
             command = self.core.step(theta, hand, x_target=target)
-            self._target = (target, target_stamp, False)
+            self._target = (target, target_stamp, not self.lockstep)
         else:
             command = self.core.step(theta, hand, babble=self._babble)
-            self._babble = None
+            if self.lockstep:
+                self._babble = None
         self._last_cycle_ns = stamp
+        self._last_hand_ns = hand_stamp
         self._cycles += 1
-        self.publish_command(theta, command)
+        self.publish_command(theta, command, stamp)
 
-    def publish_command(self, theta, command):
+    def publish_command(self, theta, command, stamp):
+        """Send ``command`` (joint steps) from posture ``theta``, guarded, on the interface."""
         iface = self.control.interface
+        now = self.now_s()
         if iface == 'velocity':
-            self.command_pub.publish(make_float_array(self, self.core.to_velocity(command)))
+            # In real time the arm has run on under the last command since ``theta``.
+            age = 0.0 if self.lockstep else min(now - stamp * 1e-9, self.control.timeout_s)
+            self.command_pub.publish(make_float_array(
+                self, self.core.to_velocity(theta, command, age)))
         elif iface == 'position':
             self.command_pub.publish(make_float_array(self,
                                                       self.core.to_position(theta, command)))
         else:
-            traj_cls = self.message_type('trajectory_msgs/msg/JointTrajectory')
-            point_cls = self.message_type('trajectory_msgs/msg/JointTrajectoryPoint')
-            duration_cls = self.message_type('builtin_interfaces/msg/Duration')
-            horizon = self.control.trajectory_horizon_s
-            steps = max(1.0, horizon * self.control.rate_hz)
-            goal = self.core.to_position(theta, np.asarray(command) * steps)
-            point = point_cls(positions=goal.tolist(), velocities=[], accelerations=[],
-                              effort=[], time_from_start=duration_cls(
-                                  sec=int(horizon), nanosec=int((horizon % 1.0) * 1e9)))
-            self.command_pub.publish(traj_cls(joint_names=list(self.joint_names),
-                                              points=[point]))
+            self._publish_trajectory(*self.core.to_trajectory(theta, command))
+        self.core.sent(now)
+        self.stopped_because = ''
+
+    def _publish_trajectory(self, goal, horizon):
+        traj_cls = self.message_type('trajectory_msgs/msg/JointTrajectory')
+        point_cls = self.message_type('trajectory_msgs/msg/JointTrajectoryPoint')
+        duration_cls = self.message_type('builtin_interfaces/msg/Duration')
+        point = point_cls(positions=[float(v) for v in goal], velocities=[], accelerations=[],
+                          effort=[], time_from_start=duration_cls(
+                              sec=int(horizon), nanosec=int((horizon % 1.0) * 1e9)))
+        self.command_pub.publish(traj_cls(joint_names=list(self.joint_names), points=[point]))
+
+    # -- stopping ----------------------------------------------------------------------------
+
+    def stop_arm(self, why):
+        """
+        Command the arm to stop (zero velocity, or hold the posture), if this node moved it.
+
+        :return: whether a stop was sent.
+        """
+        if not self.core.has_sent:
+            return False
+        theta = self._theta[0] if self._theta is not None else None
+        stop = self.core.stop(theta)
+        if stop is None:
+            return False
+        if self.control.interface == 'trajectory':
+            self._publish_trajectory(stop, self.control.trajectory_horizon_s)
+        else:
+            self.command_pub.publish(make_float_array(self, stop))
+        self.core.sent(self.now_s(), stop=True)
+        self.stopped_because = why
+        return True
+
+    def watch_inputs(self):
+        """Stop the arm when no command could be sent for the input timeout (real time)."""
+        now = self.now_s()
+        if not self.core.stop_due(now):
+            return
+        needed = ('joint_states', 'hand_position',
+                  '/target_position' if self.core.phase == 'reach' else 'babble_commands')
+        ages = ', '.join(f'{name} {now - self._received[name]:.3f} s ago'
+                         if name in self._received else f'no {name} yet' for name in needed)
+        why = (f'no command for {self.control.timeout_s:g} s (controller.input_timeout_s): '
+               f'stale inputs (last {ages})')
+        self.stop_arm(why)
+        self.logger.warning(f'stopped the arm: {why}', throttle_duration_sec=5.0)
 
     # -- reporting and checkpoints ---------------------------------------------------------
 
@@ -285,14 +417,23 @@ class ControllerNode(Node):
         self.metrics_pub.publish(make_diagnostics(self, ns, model.name, {
             'neurons': model.n_neurons, 'phase': self.core.phase,
             'babble_steps': self.core.steps['babble'] + self.core.steps['tool'],
-            'reach_steps': self.core.steps['reach'], 'cycles': self._cycles}))
+            'reach_steps': self.core.steps['reach'], 'cycles': self._cycles,
+            'stopped': self.stopped_because}))
 
     def save(self):
-        if self.checkpoint:
+        """Save the model to the checkpoint, if there is one and the node runs soundly."""
+        if self.checkpoint and self.started and not self._step_failed:
             save_checkpoint(self.checkpoint, self.core.model)
 
     def destroy_node(self):
+        """Stop the arm, save the model, release the node (what every way out goes through)."""
         try:
-            self.save()
+            if not self._destroyed:
+                try:
+                    if self.stop_arm('shutting down'):
+                        self.logger.info('shutting down: the arm was commanded to stop')
+                except Exception as err:  # the middleware may be going: say so, go on
+                    self.logger.error(f'could not command the arm to stop at shutdown: {err}')
+                self.save()
         finally:
             super().destroy_node()

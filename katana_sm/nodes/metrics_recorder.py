@@ -17,23 +17,24 @@
 
 It listens to ``/experiment/events`` (evaluation start, stop ends, evaluation
 end), to each arm's ``hand_position`` and to each controller's ``metrics``
-(its neuron count), pairs every stop's target with every hand at the stop's
-stamp (:class:`katana_sm.metrics_feed.MetricsFeed`, shared with the bag analysis),
-and at the end of each
-evaluation appends one row per model to ``csv_path`` and publishes the rows on
-``metrics`` (``diagnostic_msgs/DiagnosticArray``).
+(its neuron count), pairs every stop's target with every arm's hand sample
+nearest the stop's stamp, within ``stop_tolerance_s`` (the same stamp in
+lock-step; in real time the stop and the hand carry different nodes' clocks),
+with :class:`katana_sm.metrics_feed.MetricsFeed`, shared with the bag analysis,
+and when an evaluation has ended and every arm's hand has passed its last stop
+appends one row per model to ``csv_path`` and publishes the rows on ``metrics``
+(``diagnostic_msgs/DiagnosticArray``); at shutdown it writes what still waits.
 """
 
 import csv
 import os
 
-from katana_sm.metrics_feed import MetricsFeed
+from katana_sm.core.config import check_range
+from katana_sm.core.recorder import DEFAULT_TOLERANCE_S
+from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
 from katana_sm.nodes._edge import BadMessage, make_diagnostics
 from katana_sm.ros.interface import Node, run
 import numpy as np
-
-CSV_FIELDS = ('step', 'tool', 'model', 'stops', 'missing', 'neurons', 'mean_m', 'median_m',
-              'p90_m')
 
 
 class MetricsRecorder(Node):
@@ -42,10 +43,12 @@ class MetricsRecorder(Node):
     def __init__(self):
         super().__init__('metrics_recorder')
         p = self.declare_parameters({'arms': ['/as', '/dsm', '/rl'],
-                                     'csv_path': 'metrics.csv'})
+                                     'csv_path': 'metrics.csv',
+                                     'stop_tolerance_s': DEFAULT_TOLERANCE_S})
+        check_range('stop_tolerance_s', p['stop_tolerance_s'], 0.0, 3600.0)
         self.check_parameters()  # before csv_path is truncated: a typo must not cost results
         self.params = p
-        self.feed = MetricsFeed(p['arms'])
+        self.feed = MetricsFeed(p['arms'], p['stop_tolerance_s'])
         self.arms = self.feed.arms
         self.pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray', 'metrics')
         self.create_subscription('diagnostic_msgs/msg/DiagnosticArray', '/experiment/events',
@@ -63,10 +66,13 @@ class MetricsRecorder(Node):
 
     def on_hand(self, arm, msg):
         try:
-            self.feed.hand(arm, msg)
+            rows = self.feed.hand(arm, msg)
         except BadMessage as err:
             self.logger.warning(f'dropped malformed hand_position of {arm}: {err}',
                                 throttle_duration_sec=2.0, throttle_key=arm)
+            return
+        if rows:
+            self.write(rows)
 
     def on_metrics(self, arm, msg):
         self.feed.metrics(arm, msg)
@@ -92,6 +98,16 @@ class MetricsRecorder(Node):
             self.logger.info(f"step {row['step']}{' (tool)' if row['tool'] else ''} "
                              f"{row['model']}: mean {1000 * (row['mean_m'] or np.nan):.1f} mm "
                              f"over {row['stops'] - row['missing']} stops")
+
+    def destroy_node(self):
+        """Write the evaluations still waiting for a hand (an arm went quiet), then stop."""
+        try:
+            if self.started and not self._destroyed:
+                rows = self.feed.flush()
+                if rows:
+                    self.write(rows)
+        finally:
+            super().destroy_node()
 
 
 def main(args=None):
