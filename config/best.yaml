@@ -11,8 +11,6 @@
       magnitude: adaptive         # the fraction of a step that lands nearest
       respect_limits: true        # never push a joint that sits at its limit
       interpolation: local_linear # laws fitted over the nearest prototypes
-      lms_schedule: count         # a new law averages its first samples
-      lms_rate: 0.05
 /as/as_controller:
   ros__parameters:
     as:

@@ -39,7 +39,6 @@ MEANS = {
     'adaptive step': ('dsm.magnitude', 'as.magnitude'),
     'joint limits known': ('dsm.respect_limits',),
     'local-linear laws': ('dsm.interpolation',),
-    'count-schedule LMS': ('dsm.lms_schedule', 'dsm.lms_rate'),
     'goal babbling from home': ('babble.mode', 'babble.goal_models', 'babble.goal_home',
                                 'babble.goal_every', 'babble.goal_noise',
                                 'babble.goal_tolerance_m'),
