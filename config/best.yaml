@@ -11,11 +11,18 @@
       magnitude: adaptive         # the fraction of a step that lands nearest
       respect_limits: true        # never push a joint that sits at its limit
       interpolation: local_linear # laws fitted over the nearest prototypes
+    babble:                       # DSM's own exploration: see /babbling below
+      mode: goal
+      goal_models: ['DSM']
+      goal_home: true
+      goal_every: 250
+      goal_noise: 0.3
+      goal_tolerance_m: 0.003
 /as/as_controller:
   ros__parameters:
     as:
       magnitude: adaptive
-/babbling:
+/babbling:                        # drives AS's and RL's arms, paces DSM's exploration
   ros__parameters:
     babble:
       mode: goal                  # DSM seeks uniform goals with its own actions...

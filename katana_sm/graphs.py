@@ -68,7 +68,7 @@ def paper_graph(params_files=(), csv_path=None, seed=None):
         specs.append(NodeSpec('katana_sm.nodes.' + controller, namespace=namespace,
                               params_files=files,
                               remaps=(('babble_commands', '/babble_commands'),),
-                              parameters=seeded if controller == 'rl_controller' else ()))
+                              parameters=seeded))
     specs.append(NodeSpec('katana_sm.nodes.babbling', params_files=files, parameters=seeded))
     specs.append(NodeSpec('katana_sm.nodes.reaching_task', params_files=files,
                           parameters=seeded))

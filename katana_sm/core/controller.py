@@ -232,12 +232,20 @@ class ControllerCore:
     :param config: a :class:`ControllerConfig`.
     :param realtime: the arm runs on its own clock (see :class:`CommandGuard`).
     :param joint_names: joint names, for error messages.
+    :param explorer: an exploration of the model's own (e.g. a
+        :class:`~katana_sm.core.babbling.GoalBabbling` on its ``act``) that replaces the
+        babbling commands while babbling, which then only pace the cycles; None: the
+        babbling commands are forwarded (the paper's).
+    :param tool_body: the body the explorer draws its goals on once the tool is taken.
     :raises ConfigError: for speed limits of the wrong length, or a step that the
         interface would send faster than a speed limit.
     """
 
-    def __init__(self, model, config=None, realtime=True, joint_names=None):
+    def __init__(self, model, config=None, realtime=True, joint_names=None, explorer=None,
+                 tool_body=None):
         self.model = model
+        self.explorer = explorer
+        self.tool_body = tool_body
         self.config = config if config is not None else ControllerConfig()
         space = model.space
         self.guard = CommandGuard(space.joint_low, space.joint_high, self.config.speed_limits,
@@ -258,6 +266,8 @@ class ControllerCore:
             # The hand jumps when the tool is taken: the sample stream is broken.
             self.tool_on = True
             self.model.reset()
+            if self.explorer is not None and self.tool_body is not None:
+                self.explorer.body = self.tool_body
         self.phase = phase
 
     def step(self, theta, x_hand, x_target=None, babble=None):
@@ -279,6 +289,8 @@ class ControllerCore:
         else:
             if babble is None:
                 return None
+            if self.explorer is not None:
+                babble = self.explorer.command(theta, x_hand)
             command = np.clip(np.asarray(babble, dtype=float), -1.0, 1.0)
             if self.config.learn:
                 self.model.learn(theta, command, x_hand)

@@ -65,11 +65,12 @@ warns and carries on.
 
 import os
 
+from katana_sm.core.babbling import BabblingConfig, exploration_generator, GoalBabbling
 from katana_sm.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from katana_sm.core.config import as_dict, check_choice, check_range, config_differences
 from katana_sm.core.controller import check_speed, ControllerConfig, ControllerCore
 from katana_sm.core.defaults import ArmConfig, MODEL_DEFAULTS
-from katana_sm.core.katana import JOINT_NAMES, katana_space
+from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, JOINT_NAMES, katana_space, KatanaArm
 from katana_sm.core.models import build_model
 from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_float_array,
                                    read_array, read_joint_positions, read_point, stamp_ns)
@@ -94,8 +95,10 @@ class ControllerNode(Node):
         group = _GROUPS[model_name]
         model_config = self.declare_config(MODEL_DEFAULTS[model_name](), group + '.')
         self.control = self.declare_config(ControllerConfig(), 'controller.')
+        explore = self.declare_config(BabblingConfig(), 'babble.')
         p = self.declare_parameters({
             'seed': 0,
+            'tool_length': DEFAULT_TOOL_LENGTH_M,
             'step': ArmConfig().step,
             'mode': 'realtime',
             'sync_tolerance_s': 0.1,
@@ -130,8 +133,17 @@ class ControllerNode(Node):
         self._step_failed = False
         rng = np.random.default_rng(p['seed'])
         model = self._load_or_build(model_name, group, model_config, space, rng)
+        explorer = tool_body = None
+        if explore.mode == 'goal' and model_name in explore.goal_models:
+            # The model seeks its own goals (an extension): the babbling commands only
+            # pace the cycles. Its goals are hands of uniform postures of this arm.
+            body = KatanaArm(0.0, space.step, (space.sensor_low, space.sensor_high))
+            tool_body = body.with_tool(p['tool_length'])
+            explorer = GoalBabbling(body, exploration_generator(p['seed'], model_name), explore,
+                                    model.act)
         self.core = ControllerCore(model, self.control, realtime=not self.lockstep,
-                                   joint_names=self.joint_names)
+                                   joint_names=self.joint_names, explorer=explorer,
+                                   tool_body=tool_body)
 
         self._theta = None      # (positions, stamp_ns, received_s)
         self._hand = None       # (xyz, stamp_ns, received_s)
