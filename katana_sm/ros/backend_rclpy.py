@@ -106,7 +106,19 @@ class NodeImpl:
         return self.node.create_timer(period_s, callback)
 
     def log(self, level, text):
-        getattr(self._logger, level)(text)
+        # rclpy keys a log call's context on the line that calls it and refuses a second
+        # severity from the same line: one line per severity.
+        logger = self._logger
+        if level == 'debug':
+            logger.debug(text)
+        elif level == 'info':
+            logger.info(text)
+        elif level == 'warning':
+            logger.warning(text)
+        elif level == 'error':
+            logger.error(text)
+        else:
+            logger.fatal(text)
 
     def now(self):
         return self.node.get_clock().now().to_msg()

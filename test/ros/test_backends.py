@@ -195,3 +195,29 @@ def test_a_real_rclpy_node_lists_the_nodes_of_the_dds_backend():
         rclpy.try_shutdown(context=context)
         process.send_signal(signal.SIGINT)
         process.communicate(timeout=30)
+
+
+LOG_EVERY_LEVEL = """
+from katana_sm.ros.interface import Node, init, shutdown
+init([])
+node = Node('logs')
+for _ in range(2):
+    for level in ('debug', 'info', 'warning', 'error', 'fatal'):
+        getattr(node.logger, level)(f'a {level} line')
+node.destroy_node()
+shutdown()
+print('done')
+"""
+
+
+@pytest.mark.parametrize('backend', [backend_param('rclpy'), 'dds'])
+def test_a_node_logs_at_every_severity_from_one_call_site(backend):
+    # rclpy refuses two severities from one line of code: the backend must not funnel
+    # every severity through one call (a controller's first error used to raise there).
+    result = subprocess.run([sys.executable, '-c', LOG_EVERY_LEVEL],
+                            env=child_env(**BACKENDS[backend]), capture_output=True,
+                            text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == 'done'
+    for level in ('info', 'warning', 'error', 'fatal'):
+        assert f'a {level} line' in result.stderr, result.stderr
