@@ -46,7 +46,8 @@ def test_the_loop_on_the_kinematic_body_with_truth_is_the_harness():
         [(e['step'], e['tool']) for e in reference['evaluations']] == \
         [(0, False), (150, False), (150, True), (300, True)]
     for ours, theirs in zip(mine['evaluations'], reference['evaluations']):
-        assert ours['neurons'] == theirs['neurons']
+        # The harness's NN reference has no twin in the loop.
+        assert ours['neurons'] == {m: theirs['neurons'][m] for m in vision_loop.MODELS}
         for model in ('AS', 'DSM', 'oracle'):
             np.testing.assert_allclose(ours['errors'][model], theirs['errors'][model],
                                        atol=1e-12)
