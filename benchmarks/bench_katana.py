@@ -19,8 +19,9 @@ Learning is measured on a babbling stream (AS and DSM learning together, as in t
 experiment) beside the same loop without learners (babbling and kinematics only).
 Acting is measured with each model's own ``act`` (one arm, one call per step) and
 with its batch policy over many snapshots (arm-steps per second), the scalar rate
-being the baseline. The protocol row runs one seed of the default protocol (three
-models and the oracle); ``quick`` runs a reduced one.
+being the baseline. The protocol rows run one seed of the default protocol (the
+models, the NN reference and the oracle) under the paper's profile and the best one,
+the paper's being the best's baseline; ``quick`` runs a reduced one.
 """
 
 import time
@@ -78,7 +79,7 @@ def run(quick=False):
                               [np.random.default_rng(3 + i) for i in range(snapshots)]),
                 'oracle': OracleBatch(oracle, snapshots)}
     singles = {'AS': as_model, 'DSM': dsm, 'RL': rl, 'oracle': oracle}
-    for name in katana.MODELS:
+    for name in policies:
         start = time.perf_counter()
         run_continuous(singles[name], arm, task)
         scalar = task.n_iterations / (time.perf_counter() - start)
@@ -89,15 +90,19 @@ def run(quick=False):
                      'snapshots vs own act', 'value': batched, 'unit': 'arm-steps/s',
                      'baseline': scalar, 'target': None})
     overrides = {'steps': 8000, 'tool.at_step': 4000} if quick else {}
-    protocol = katana.make_config(overrides)
-    start = time.perf_counter()
-    result = katana.run_seed(protocol, 0)
-    wall = time.perf_counter() - start
-    rows.append({'benchmark': 'katana protocol, one seed (3 models + oracle)',
-                 'case': f'{protocol.steps} babbling steps, {len(result["evaluations"])} '
-                 f'evaluations ({protocol.eval.protocol})', 'value': wall, 'unit': 's',
-                 'baseline': None, 'target': '<= 60' if not quick else None})
-    rows.append({'benchmark': 'katana protocol: babbling and learning part',
-                 'case': f'{protocol.steps} steps', 'value': result['babble_time_s'],
-                 'unit': 's', 'baseline': None, 'target': None})
+    walls = {}
+    for profile in ('paper', 'best'):
+        protocol = katana.make_config(overrides, profile=profile)
+        start = time.perf_counter()
+        result = katana.run_seed(protocol, 0)
+        walls[profile] = wall = time.perf_counter() - start
+        rows.append({'benchmark': f'katana protocol, one seed, {profile} profile',
+                     'case': f'{protocol.steps} babbling steps, {len(result["evaluations"])} '
+                     f'evaluations ({protocol.eval.protocol}), {len(katana.MODELS)} models',
+                     'value': wall, 'unit': 's',
+                     'baseline': walls['paper'] if profile == 'best' else None,
+                     'target': '<= 60' if not quick else None})
+        rows.append({'benchmark': f'katana protocol, {profile} profile: babbling part',
+                     'case': f'{protocol.steps} steps', 'value': result['babble_time_s'],
+                     'unit': 's', 'baseline': None, 'target': None})
     return rows
