@@ -309,7 +309,31 @@ class _Nearest:
         return index, bound
 
 
-class ASBatch:
+class _SnapshotBatch:
+    """
+    What the batch policies of learned models share: snapshots, and the arm of each.
+
+    :param models: snapshots of one model (not changed); they must share one config.
+    :param arms: snapshot index of each arm (default one arm per snapshot).
+    :param kind: the model's name, for the error.
+    """
+
+    stateless = True
+
+    def __init__(self, models, arms, kind):
+        self.models = list(models)
+        self.arms = _arm_map(len(self.models), arms)
+        self.n_arms = len(self.arms)
+        self.space = self.models[0].space
+        self.config = self.models[0].config
+        if any(m.config != self.config for m in self.models):
+            raise ValueError(f'all {kind} snapshots must share one config')
+
+    def reset(self):
+        """Nothing to forget."""
+
+
+class ASBatch(_SnapshotBatch):
     """
     Batched AS: each arm acts as its snapshot of an :class:`AbsoluteStrategy` would.
 
@@ -320,20 +344,9 @@ class ASBatch:
     :param arms: snapshot index of each arm (default one arm per snapshot).
     """
 
-    stateless = True
-
     def __init__(self, models, arms=None):
-        self.models = list(models)
-        self.arms = _arm_map(len(self.models), arms)
-        self.n_arms = len(self.arms)
-        self.space = self.models[0].space
-        self.config = self.models[0].config
-        if any(m.config != self.config for m in self.models):
-            raise ValueError('all AS snapshots must share one config')
+        super().__init__(models, arms, 'AS')
         self._goals = None
-
-    def reset(self):
-        """Nothing to forget."""
 
     def precompute(self, points):
         points_n = self.space.normalise_sensors(points)
@@ -357,7 +370,7 @@ class ASBatch:
         return command
 
 
-class NNBatch:
+class NNBatch(_SnapshotBatch):
     """
     Batched nearest-neighbour inverse model: each arm acts as its snapshot would.
 
@@ -365,17 +378,9 @@ class NNBatch:
     :param arms: snapshot index of each arm (default one arm per snapshot).
     """
 
-    stateless = True
-
     def __init__(self, models, arms=None):
-        self.models = list(models)
-        self.arms = _arm_map(len(self.models), arms)
-        self.n_arms = len(self.arms)
-        self.space = self.models[0].space
+        super().__init__(models, arms, 'NN')
         self._goals = None
-
-    def reset(self):
-        """Nothing to forget."""
 
     def precompute(self, points):
         self._goals = np.stack([m.goals(points) for m in self.models])
@@ -384,7 +389,7 @@ class NNBatch:
         return step_toward(self._goals[self.arms[arms], target_id], theta, self.space.step)
 
 
-class DSMBatch:
+class DSMBatch(_SnapshotBatch):
     """
     Batched DSM: each arm acts as its snapshot of a :class:`DynamicSensoryMotor` would.
 
@@ -404,18 +409,9 @@ class DSMBatch:
     :param k: length of the candidate lists (beyond the neighbours of a fit).
     """
 
-    stateless = True
-
     def __init__(self, models, arms=None, k=8):
-        self.models = list(models)
-        self.arms = _arm_map(len(self.models), arms)
-        self.n_arms = len(self.arms)
-        first = self.models[0]
-        self.space = first.space
-        self.config = first.config
-        self.reward = first.reward
-        if any(m.config != self.config for m in self.models):
-            raise ValueError('all DSM snapshots must share one config')
+        super().__init__(models, arms, 'DSM')
+        self.reward = self.models[0].reward
         self.fit = self.config.interpolation == 'local_linear'
         # How many of the listed prototypes must be proved the nearest.
         self.need = self.config.neighbours if self.fit else 1
