@@ -109,9 +109,15 @@ def _draw_front(ax, plan, rows, model, label_points=True):
                     yerr=[scale * r['error_mean']['sd'] for r in line], fmt='-o',
                     color=colour, capsize=3, markersize=4, label=label,
                     alpha=1.0 if n == 0 else 0.6)
-        ax.plot(x, [scale * r['error_median']['mean'] for r in line], ':o', color=colour,
+        # A median of exact hits is 0 (or 1e-13): on a log axis it is drawn at a floor,
+        # a hundredth of the smallest mean, so that it does not squash the fronts.
+        floor = 0.01 * min((v for v in y if v > 0), default=1.0)
+        medians = [scale * r['error_median']['mean'] for r in line]
+        ax.plot(x, [max(v, floor) for v in medians], ':o', color=colour,
                 markerfacecolor='none', markersize=4,
-                label=f'{model} median' if n == 0 else None)
+                label=(f'{model} median' + (f' (below {floor:.2g}: drawn there)'
+                                            if min(medians) < floor else ''))
+                if n == 0 else None)
         if label_points and n == 0:
             for r, xi, yi in zip(line, x, y):
                 ax.annotate(' '.join(str(r['point'][k]) for k in own), (xi, yi),
@@ -138,7 +144,8 @@ def _finish_front(fig, ax, plan, rows, models, path):
     shown = [r for r in rows if r['model'] in models]
     _log_if_wide([r['neurons']['mean'] for r in shown], ax.set_xscale)
     _log_if_wide([scale * r['error_mean']['mean'] for r in shown]
-                 + [scale * r['error_median']['mean'] for r in shown], ax.set_yscale)
+                 + [max(scale * r['error_median']['mean'], 1e-300) for r in shown],
+                 ax.set_yscale)
     sweep = plan.sweep
     seeds = rows[0]['runs'] if rows else 0
     keys = ', '.join(sweep.keys) or 'no grid'
