@@ -105,6 +105,7 @@ def build_model(neurons_per_layer=NEURONS_PER_LAYER, seed=0):
     for i in range(arm.n_joints):
         state[f'layer{i}/prototypes'] = arm.space.normalise_joints(walk)
         state[f'layer{i}/laws'] = jacobians[:, :, i] * arm.space.step / arm.space.sensor_scale
+        state[f'layer{i}/counts'] = np.ones(neurons_per_layer)
     return DynamicSensoryMotor.from_state_dict(state), walk
 
 
