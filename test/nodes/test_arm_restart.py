@@ -55,13 +55,24 @@ def start_realtime_graph(start_node, probe, controller_parameters=None):
 
 
 def kill_arm_and_wait(probe, arm, ctrl, commands):
-    """SIGKILL arm_sim; return the command count once the controller says it waits."""
+    """
+    SIGKILL arm_sim; return the command count once the controller waits and has stopped.
+
+    Two things happen about ``controller.input_timeout_s`` after the arm's last state, in
+    either order: the next cycle finds no fresh state and says it waits, and the input
+    watchdog, with no command sent for as long, sends one stop. Both must be seen, the
+    stop received, before the count means "nothing more goes out".
+    """
     start = len(ctrl.log())
     arm.signal(signal.SIGKILL)
     arm.wait(timeout_s=10.0)
-    pattern = re.compile(r'\[WARN\].*no fresh joint_states.*: waiting for the arm')
+    waiting = re.compile(r'\[WARN\].*no fresh joint_states.*: waiting for the arm')
+    stopped = re.compile(r'\[WARN\].*stopped the arm: no command for')
     # Keep spinning (the probe's readers drain) while the controller notices.
-    assert probe.spin_until(lambda: pattern.search(ctrl.log()[start:]), 30.0), ctrl.log()
+    assert probe.spin_until(lambda: waiting.search(ctrl.log()[start:]) and
+                            stopped.search(ctrl.log()[start:]), 30.0), ctrl.log()
+    assert probe.spin_until(lambda: not any(commands[-1][1].data), 5.0), \
+        f'the last command after the arm went is not a stop: {commands[-1][1].data}'
     assert ctrl.alive(), ctrl.log()
     return len(commands)
 
