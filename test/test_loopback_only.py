@@ -38,6 +38,10 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROLL_CALL = os.path.join(ROOT, 'test', 'ros', 'roll_call.py')
 PARTICIPANTS = 12
+#: Deadlines: the demo takes about 15 s here, a roll call 3 s (a participant gives up
+#: listening at 60 s and prints what it heard).
+DEMO_DEADLINE_S = 240
+ROLL_DEADLINE_S = 90
 SHORT_DEMO = """
 /reaching_task:
   ros__parameters:
@@ -84,8 +88,11 @@ def namespace_run(tmp_path_factory):
     work = tmp_path_factory.mktemp('netns')
     (work / 'short.yaml').write_text(SHORT_DEMO)
     python = sys.executable
+    # Each process has a deadline of its own (``timeout``, whose status 124 the tests
+    # report by name), so one that never exits fails its test instead of hanging them.
     roll_call = 'pids=""\n' + ''.join(
-        f'{python} {ROLL_CALL} p{i} {PARTICIPANTS} 60 > roll{i}.json & pids="$pids $!"\n'
+        f'(timeout -k 5 {ROLL_DEADLINE_S} {python} {ROLL_CALL} p{i} {PARTICIPANTS} 60 '
+        f'> roll{i}.json; echo $? > roll{i}.rc) & pids="$pids $!"\n'
         for i in range(PARTICIPANTS))
     script = '\n'.join([
         'set -e',
@@ -95,8 +102,8 @@ def namespace_run(tmp_path_factory):
         'ip link set lan0 up', 'ip link set lan1 up',
         'ip route add 224.0.0.0/4 dev lan0',
         _capture('demo'),
-        f'{python} -m katana_sm.cli launch demo --params short.yaml --out graph '
-        '> demo.log 2>&1 || echo "demo exit $?" >> counts.txt',
+        f'timeout -k 10 {DEMO_DEADLINE_S} {python} -m katana_sm.cli launch demo '
+        '--params short.yaml --out graph > demo.log 2>&1 || echo "demo_exit $?" >> counts.txt',
         _count('demo'),
         _capture('roll'),
         roll_call, 'wait $pids || true',
@@ -124,7 +131,10 @@ def namespace_run(tmp_path_factory):
 def test_the_demo_graph_sends_no_packet_off_loopback(namespace_run):
     work, result, counts = namespace_run
     assert result.returncode == 0, result.stderr
-    assert 'demo' not in counts or counts['demo'].isdigit(), (work / 'demo.log').read_text()
+    log = (work / 'demo.log').read_text()
+    assert 'demo_exit' not in counts, \
+        f'exit status {counts.get("demo_exit")} (124: past its deadline)\n{log}'
+    assert counts.get('demo', '').isdigit(), log
     assert counts.get('demo') == '0', (work / 'demo.txt').read_text()[:2000]
     assert 'recorder rows in' in (work / 'demo.log').read_text()
 
@@ -133,6 +143,9 @@ def test_twelve_participants_discover_each_other_without_a_packet_off_loopback(n
     work, result, counts = namespace_run
     assert counts.get('roll') == '0', (work / 'roll.txt').read_text()[:2000]
     names = {f'p{i}' for i in range(PARTICIPANTS)}
+    statuses = {f'p{i}': (work / f'roll{i}.rc').read_text().strip()
+                for i in range(PARTICIPANTS)}
+    assert set(statuses.values()) == {'0'}, f'exit statuses (124: past its deadline): {statuses}'
     for i in range(PARTICIPANTS):
         report = json.loads((work / f'roll{i}.json').read_text())
         assert set(report['heard']) == names, report
