@@ -198,10 +198,11 @@ def measure_controller(checkpoint, env, seconds, log):
 def measure_demo(backend, env, out_dir, log):
     """Run the lock-step demo graph on ``backend``; return its wall time (s)."""
     from katana_sm import graphs
+    from katana_sm.ros.launcher import run_graph
     csv_path = os.path.join(out_dir, f'demo_{backend}.csv')
     started = time.perf_counter()
-    code = graphs.run_graph(graphs.graph('demo', csv_path=csv_path),
-                            env=dict(env, KATANA_SM_BACKEND=backend), timeout_s=900, log=log)
+    code = run_graph(graphs.graph('demo', csv_path=csv_path),
+                     env=dict(env, KATANA_SM_BACKEND=backend), timeout_s=900, log=log)
     wall = time.perf_counter() - started
     if code != 0:
         raise RuntimeError(f'the demo graph on {backend} did not finish (exit code {code})')

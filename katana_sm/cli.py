@@ -129,6 +129,7 @@ def cmd_demo(args):
 def cmd_launch(args):
     """Start a node graph (rclpy where it imports, else DDS) until done or Ctrl-C/SIGTERM."""
     from katana_sm import graphs
+    from katana_sm.ros.launcher import run_graph
     os.makedirs(args.out, exist_ok=True)
     from katana_sm.profiles import profile_path
     profile = (profile_path(args.profile),) if args.profile else ()
@@ -145,7 +146,7 @@ def cmd_launch(args):
             return 2
         print(f"bag {args.record}: {stats['messages']} messages")
     else:
-        code = graphs.run_graph(specs, env=env)
+        code = run_graph(specs, env=env)
     print('recorder rows in ' + os.path.join(os.path.abspath(args.out), 'metrics.csv'))
     return 0 if code in (0, None) else 1
 

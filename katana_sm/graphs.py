@@ -20,9 +20,13 @@ their controllers, one ``babbling``, one ``reaching_task`` and one
 ``metrics_recorder`` (``launch/paper.launch.py`` is the same graph for
 ``ros2 launch``). ``demo``: the same graph with ``config/demo.yaml``'s shortened
 protocol on top. ``vision``: the paper's graph with pybullet arms, a camera and a
-tracker per arm (:mod:`katana_sm.vision_graphs`).
+tracker per arm, whose camera topics are moved into its namespace
+(``/dsm/camera/image_raw`` ...); the simulator's true hand goes to
+``<arm>/true_hand_position``, which only the recorder reads, so errors are true
+distances also when the camera cannot see the hand.
 """
 
+import dataclasses
 import os
 
 from katana_sm.ros.launcher import NodeSpec
@@ -78,6 +82,40 @@ def paper_graph(params_files=(), csv_path=None, seed=None):
     return specs
 
 
+#: The camera topics an arm_sim publishes and a tracker reads.
+CAMERA_TOPICS = ('/camera/image_raw', '/camera/depth/image_raw', '/camera/camera_info')
+
+
+def camera_remaps(namespace):
+    """Return the remaps that move the camera topics into ``namespace``."""
+    return tuple((topic, namespace.rstrip('/') + topic) for topic in CAMERA_TOPICS)
+
+
+def vision_graph(params_files=(), csv_path=None, seed=None):
+    """
+    Return the node specs of the vision graph.
+
+    :param params_files: parameter files applied after ``paper.yaml`` and ``vision.yaml``.
+    :param csv_path: where the recorder writes its rows.
+    :param seed: seed of babbling, reaching task and RL.
+    """
+    files = (config_file('vision'),) + tuple(params_files)
+    specs = []
+    truth = tuple((ns + '/hand_position', ns + '/true_hand_position') for ns, _ in ARMS)
+    for spec in paper_graph(files, csv_path, seed):
+        if spec.module == 'katana_sm.nodes.arm_sim':
+            spec = dataclasses.replace(spec, remaps=spec.remaps + camera_remaps(spec.namespace)
+                                       + (('hand_position', 'true_hand_position'),))
+        elif spec.module == 'katana_sm.nodes.metrics_recorder':
+            spec = dataclasses.replace(spec, remaps=spec.remaps + truth)
+        specs.append(spec)
+    all_files = (config_file('paper'),) + files
+    for namespace, _ in ARMS:
+        specs.append(NodeSpec('katana_sm.nodes.tracker', namespace=namespace,
+                              params_files=all_files, remaps=camera_remaps(namespace)))
+    return specs
+
+
 def graph(name, params_files=(), csv_path=None, seed=None):
     """Return the specs of graph ``name`` (``paper`` or ``demo``)."""
     if name == 'paper':
@@ -85,7 +123,6 @@ def graph(name, params_files=(), csv_path=None, seed=None):
     if name == 'demo':
         return paper_graph((config_file('demo'),) + tuple(params_files), csv_path, seed)
     if name == 'vision':
-        from katana_sm.vision_graphs import vision_graph
         return vision_graph(params_files, csv_path, seed)
     raise ValueError(f"unknown graph {name!r}; known: 'paper', 'demo', 'vision'")
 
@@ -107,43 +144,3 @@ def demo_protocol():
     if overrides.get('tool.target_scale') == 0.0:
         overrides['tool.target_scale'] = None
     return overrides
-
-
-def run_graph(specs, env=None, until='katana_sm.nodes.reaching_task', timeout_s=None,
-              grace_s=5.0, log=None):
-    """
-    Start a graph, wait until the node ``until`` exits (or Ctrl-C/SIGTERM), stop all.
-
-    :return: the launcher's exit code if any node failed (a non-zero status, a death by a
-        signal; the launcher's log names them), else the exit code of ``until`` (None if
-        it was stopped from outside).
-    """
-    import signal
-    import time
-
-    from katana_sm.ros.launcher import Launcher
-
-    launcher = Launcher(specs, env=env, grace_s=grace_s, log=log)
-    stop = {'now': False}
-
-    def on_signal(signum, frame):
-        stop['now'] = True
-
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    launcher.start()
-    watched = [p for s, p in launcher.processes if s.module == until]
-    started = time.monotonic()
-    try:
-        while not stop['now'] and launcher.alive():
-            if watched and watched[0].poll() is not None:
-                break
-            if timeout_s is not None and time.monotonic() - started > timeout_s:
-                break
-            time.sleep(0.1)
-    finally:
-        launcher.shutdown()
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-    if launcher.failures():
-        return launcher.exit_code()
-    return watched[0].returncode if watched else None

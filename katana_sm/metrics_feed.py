@@ -24,7 +24,7 @@ live and in a bag alike.
 """
 
 from katana_sm.core.recorder import DEFAULT_TOLERANCE_S, StopRecorder
-from katana_sm.nodes._edge import BadMessage, read_diagnostics, read_point, stamp_ns
+from katana_sm.ros.messages import BadMessage, read_diagnostics, read_point, stamp_ns
 import numpy as np
 
 #: The recorder's row, in the column order of its CSV (the live one and the bag's).

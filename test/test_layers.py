@@ -14,6 +14,7 @@
 
 """Layers point down: no node loads the harness, analysis loads no node, a controller is light."""
 
+import ast
 import os
 import subprocess
 import sys
@@ -22,6 +23,37 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NODES = sorted(n[:-3] for n in os.listdir(os.path.join(ROOT, 'katana_sm', 'nodes'))
                if n.endswith('.py') and not n.startswith('_'))
 CONTROLLERS = ('as_controller', 'dsm_controller', 'rl_controller')
+#: What each lower layer may never import, even inside a function.
+ABOVE = {
+    'core': ('katana_sm.ros', 'katana_sm.sim', 'katana_sm.vision', 'katana_sm.nodes',
+             'katana_sm.experiments', 'katana_sm.graphs', 'katana_sm.profiles',
+             'katana_sm.metrics_feed', 'katana_sm.cli'),
+    'ros': ('katana_sm.nodes', 'katana_sm.experiments', 'katana_sm.graphs',
+            'katana_sm.profiles', 'katana_sm.metrics_feed', 'katana_sm.cli'),
+    'metrics_feed.py': ('katana_sm.nodes', 'katana_sm.experiments', 'katana_sm.cli'),
+    'nodes': ('katana_sm.experiments', 'katana_sm.graphs', 'katana_sm.cli'),
+}
+
+
+def imported_modules(path):
+    """Return every module a file imports, at its top or anywhere inside it."""
+    tree = ast.parse(open(path).read(), path)
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+            names.update(f'{node.module}.{alias.name}' for alias in node.names)
+    return names
+
+
+def layer_files(layer):
+    path = os.path.join(ROOT, 'katana_sm', layer)
+    if os.path.isfile(path):
+        return [path]
+    return [os.path.join(folder, name) for folder, _, files in os.walk(path)
+            for name in files if name.endswith('.py')]
 
 
 def loaded_after(statements, prefixes):
@@ -41,8 +73,24 @@ def test_no_node_loads_the_experiment_harness():
 
 def test_the_bag_analysis_loads_no_node_module():
     loaded = loaded_after('import katana_sm.experiments.analyze', ['katana_sm.nodes'])
-    # The message edge (conversions shared by nodes and analysis) is not a node.
-    assert loaded in ([], ['katana_sm.nodes', 'katana_sm.nodes._edge']), loaded
+    # The message conversions that nodes and analysis share live in ros.messages.
+    assert loaded == [], loaded
+
+
+def test_no_lower_layer_imports_a_higher_one_even_lazily():
+    found = []
+    for layer, forbidden in ABOVE.items():
+        for path in layer_files(layer):
+            for name in imported_modules(path):
+                if name.startswith(forbidden):
+                    found.append(f'{os.path.relpath(path, ROOT)} imports {name}')
+    assert found == [], found
+
+
+def test_the_layer_check_sees_a_lazy_import(tmp_path):
+    lazy = tmp_path / 'lazy.py'
+    lazy.write_text('def f():\n    from katana_sm import graphs\n    return graphs\n')
+    assert 'katana_sm.graphs' in imported_modules(str(lazy))
 
 
 def test_a_controller_and_what_it_builds_load_neither_scipy_nor_matplotlib():

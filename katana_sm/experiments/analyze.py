@@ -43,8 +43,8 @@ import time
 from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
 from katana_sm.core.recorder import DEFAULT_TOLERANCE_S
 from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
-from katana_sm.nodes._edge import BadMessage
 from katana_sm.ros.bag_read import BagError, open_bag
+from katana_sm.ros.messages import BadMessage
 import numpy as np
 
 EVENTS_TOPIC = '/experiment/events'

@@ -32,7 +32,7 @@ import sys
 import time
 
 from katana_sm import graphs
-from katana_sm.ros import dds_config, interface
+from katana_sm.ros import dds_config, interface, launcher
 import numpy as np
 
 #: Largest difference of a mean error (m) we call agreement for the learned models.
@@ -57,8 +57,8 @@ def run_graph(out_dir, seed, log):
           file=sys.stderr, flush=True)
     started = time.perf_counter()
     env = {'ROS_DOMAIN_ID': str(domain)}
-    code = graphs.run_graph(graphs.graph('demo', csv_path=csv_path, seed=seed), env=env,
-                            timeout_s=600, log=log)
+    code = launcher.run_graph(graphs.graph('demo', csv_path=csv_path, seed=seed), env=env,
+                              timeout_s=600, log=log)
     wall = time.perf_counter() - started
     if code != 0 or not os.path.exists(csv_path):
         raise RuntimeError(f'the demo graph did not finish (reaching_task exit code {code}); '

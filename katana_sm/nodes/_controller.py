@@ -72,9 +72,9 @@ from katana_sm.core.controller import check_speed, ControllerConfig, ControllerC
 from katana_sm.core.defaults import ArmConfig, MODEL_DEFAULTS
 from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, JOINT_NAMES, katana_space, KatanaArm
 from katana_sm.core.models import build_model
-from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_float_array,
-                                   read_array, read_joint_positions, read_point, stamp_ns)
 from katana_sm.ros.interface import Node
+from katana_sm.ros.messages import (BadMessage, make_diagnostics, make_float_array,
+                                    read_array, read_joint_positions, read_point, stamp_ns)
 from katana_sm.ros.realtime import set_thread_priority
 import numpy as np
 

@@ -39,8 +39,8 @@ from katana_sm.core.babbling import BabblingConfig, RandomBabbling
 from katana_sm.core.config import check, check_choice, check_range
 from katana_sm.core.defaults import ArmConfig
 from katana_sm.core.katana import JOINT_NAMES, katana_space
-from katana_sm.nodes._edge import BadMessage, make_float_array, read_joint_positions, stamp_ns
 from katana_sm.ros.interface import Node, run
+from katana_sm.ros.messages import BadMessage, make_float_array, read_joint_positions, stamp_ns
 import numpy as np
 
 BABBLING_PHASES = ('babble', 'tool')

@@ -32,8 +32,8 @@ import os
 from katana_sm.core.config import check_range
 from katana_sm.core.recorder import DEFAULT_TOLERANCE_S
 from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
-from katana_sm.nodes._edge import BadMessage, make_diagnostics
 from katana_sm.ros.interface import Node, run
+from katana_sm.ros.messages import BadMessage, make_diagnostics
 import numpy as np
 
 

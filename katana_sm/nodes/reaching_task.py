@@ -37,10 +37,10 @@ change it also waits until every controller reports the new phase on its
 from katana_sm.core.config import check, check_choice, check_range, ConfigError
 from katana_sm.core.katana import JOINT_NAMES
 from katana_sm.core.protocol import build_tasks, evaluates_at, ProtocolConfig
-from katana_sm.nodes._edge import (BadMessage, make_diagnostics, make_point, read_diagnostics,
-                                   read_joint_positions, stamp_ns)
 from katana_sm.ros import params
 from katana_sm.ros.interface import Node, run, shutdown
+from katana_sm.ros.messages import (BadMessage, make_diagnostics, make_point, read_diagnostics,
+                                    read_joint_positions, stamp_ns)
 import numpy as np
 
 

@@ -590,7 +590,7 @@ class BagRecorder:
 
 def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwargs):
     """
-    Run a node graph (:func:`katana_sm.graphs.run_graph`) and record it to a bag.
+    Run a node graph (:func:`katana_sm.ros.launcher.run_graph`) and record it to a bag.
 
     The recorder runs in this process: it joins the domain before the first node starts
     and closes the bag after the last one has stopped, so it loses nothing the nodes
@@ -601,14 +601,14 @@ def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwarg
     :param run_kwargs: passed to ``run_graph`` (``until``, ``timeout_s``, ...).
     :return: ``(exit code of run_graph, recorder stats)``.
     """
-    from katana_sm import graphs
+    from katana_sm.ros.launcher import run_graph
 
     environ = dict(os.environ, **(env or {}))
     recorder = BagRecorder(output, topics, storage, domain_id=dds_config.domain_id(environ),
                            config_xml=dds_config.config_xml(environ) or '',
                            progress_s=run_kwargs.pop('progress_s', 10.0))
     with recorder.running():
-        code = graphs.run_graph(specs, env=env, **run_kwargs)
+        code = run_graph(specs, env=env, **run_kwargs)
     return code, recorder.stats()
 
 

@@ -261,6 +261,41 @@ def launch(specs, env=None, grace_s=5.0):
     return Launcher(specs, env=env, grace_s=grace_s).start().wait()
 
 
+def run_graph(specs, env=None, until='katana_sm.nodes.reaching_task', timeout_s=None,
+              grace_s=5.0, log=None):
+    """
+    Start a graph, wait until the node ``until`` exits (or Ctrl-C/SIGTERM), stop all.
+
+    :return: the launcher's exit code if any node failed (a non-zero status, a death by a
+        signal; the launcher's log names them), else the exit code of ``until`` (None if
+        it was stopped from outside).
+    """
+    launcher = Launcher(specs, env=env, grace_s=grace_s, log=log)
+    stop = {'now': False}
+
+    def on_signal(signum, frame):
+        stop['now'] = True
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    launcher.start()
+    watched = [p for s, p in launcher.processes if s.module == until]
+    started = time.monotonic()
+    try:
+        while not stop['now'] and launcher.alive():
+            if watched and watched[0].poll() is not None:
+                break
+            if timeout_s is not None and time.monotonic() - started > timeout_s:
+                break
+            time.sleep(0.1)
+    finally:
+        launcher.shutdown()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    if launcher.failures():
+        return launcher.exit_code()
+    return watched[0].returncode if watched else None
+
+
 def _child_main(argv):
     """``python -m katana_sm.ros.launcher MODULE [args...]``: run ``MODULE.main(args)``."""
     if not argv:

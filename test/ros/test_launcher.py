@@ -164,7 +164,7 @@ def test_leaving_the_with_block_reaps_the_whole_graph(tmp_path):
 
 
 def test_run_graph_reports_a_crashed_node_even_when_the_watched_node_ended_well(tmp_path):
-    from katana_sm.graphs import run_graph
+    from katana_sm.ros.launcher import run_graph
 
     specs = [NodeSpec('crashing_node', parameters={'how': 'segv'}),
              NodeSpec('example_node', name='w', parameters={'count': 150})]
