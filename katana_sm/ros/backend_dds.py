@@ -401,6 +401,10 @@ def shutdown():
         _context.request_shutdown()
 
 
+def release_executor():
+    """Nothing to do: :func:`spin` dispatches in this thread (rclpy's backend needs it)."""
+
+
 def try_shutdown():
     """Shut the context down and release the participant; safe to call twice."""
     global _context

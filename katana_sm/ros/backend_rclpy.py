@@ -57,7 +57,7 @@ _executor = None
 _stop = threading.Event()
 
 __all__ = ['ExternalShutdownException', 'NAME', 'NodeImpl', 'create_node', 'init',
-           'message_type', 'ok', 'shutdown', 'spin', 'spin_once',
+           'message_type', 'ok', 'release_executor', 'shutdown', 'spin', 'spin_once',
            'try_shutdown']
 
 
@@ -213,11 +213,28 @@ def shutdown():
         _executor.wake()
 
 
-def try_shutdown():
-    """Shut the executor and rclpy's context down; safe to call twice."""
+def release_executor():
+    """
+    Shut the executor down while every node is still alive; safe to call twice.
+
+    The ``EventsExecutor`` takes a removed node's entities off its books only at its
+    next spin or at its shutdown, and its shutdown drops its references to them. When
+    those references are the last (the node destroyed already), the node's handles are
+    finalised right there, with the GIL held: the last node's participant is deleted,
+    and Fast DDS waits for any listener callback in flight, which may be one of this
+    executor's (a peer leaving, a match lost) waiting in turn. Seen here once in about
+    700 process exits of a 12-participant roll call, for ever. Shut down first, with the
+    nodes alive, the executor unregisters every callback and finalises nothing; the
+    nodes are destroyed afterwards with no callback of ours left in rmw.
+    """
     global _executor
     _stop.set()
     executor, _executor = _executor, None
     if executor is not None:
         executor.shutdown(timeout_sec=1.0)
+
+
+def try_shutdown():
+    """Shut the executor and rclpy's context down; safe to call twice."""
+    release_executor()
     rclpy.try_shutdown()

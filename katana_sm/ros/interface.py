@@ -25,6 +25,7 @@ The backend is chosen once per process, at the first use: rclpy if it can be imp
 else Cyclone DDS; ``KATANA_SM_BACKEND=rclpy`` or ``=dds`` forces one.
 """
 
+import faulthandler
 import importlib
 import os
 import sys
@@ -35,6 +36,9 @@ from katana_sm.core.config import ConfigError
 from katana_sm.ros import params
 
 BACKEND_ENV = 'KATANA_SM_BACKEND'
+#: The longest a node's way out (its stop command, its checkpoint, the middleware's
+#: teardown) may take before the process reports the stacks and exits with status 1.
+TEARDOWN_DEADLINE_S = 30.0
 _BACKENDS = {'rclpy': 'katana_sm.ros.backend_rclpy', 'dds': 'katana_sm.ros.backend_dds'}
 
 _selected = None
@@ -294,9 +298,18 @@ def run(node_class, args=None):
         # A bad parameter or checkpoint stops the node at start with one clear line.
         raise SystemExit(f'{node_class.__name__}: {err}') from None
     finally:
-        if node is not None:
-            node.destroy_node()
-        backend.try_shutdown()
+        # A way out that hangs must not hang for ever (a ``ros2 run`` in a terminal has
+        # no launcher to kill it): past the deadline the interpreter prints every
+        # thread's stack and exits with status 1, from a thread that needs no GIL.
+        faulthandler.dump_traceback_later(TEARDOWN_DEADLINE_S, exit=True)
+        try:
+            # Executor first, nodes second: see backend_rclpy.release_executor.
+            backend.release_executor()
+            if node is not None:
+                node.destroy_node()
+            backend.try_shutdown()
+        finally:
+            faulthandler.cancel_dump_traceback_later()
 
 
 def spin_once(node, timeout_s=0.1):
