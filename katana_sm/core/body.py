@@ -34,6 +34,15 @@ class Body:
 
     def __init__(self, space):
         self.space = space
+        self._limits = None
+
+    def _joint_limits(self):
+        """Return the joint limits as arrays, made once per space (``step`` is hot)."""
+        limits = getattr(self, '_limits', None)  # absent from bodies pickled before it
+        if limits is None or limits[0] is not self.space:
+            limits = self._limits = (self.space, np.array(self.space.joint_low),
+                                     np.array(self.space.joint_high))
+        return limits[1], limits[2]
 
     @property
     def n_joints(self):
@@ -45,7 +54,9 @@ class Body:
 
     def clamp(self, theta):
         """Clamp joint positions to the joint limits."""
-        return np.clip(theta, self.space.joint_low, self.space.joint_high)
+        low, high = self._joint_limits()
+        # np.clip's value, without its wrappers' overhead (called every control step).
+        return np.minimum(np.maximum(theta, low), high)
 
     def step(self, theta, command):
         """
@@ -54,9 +65,11 @@ class Body:
         Each joint moves by ``clip(command_i, -1, 1) * step``; non-finite entries
         count as 0 and the result is clamped to the joint limits.
         """
-        command = np.nan_to_num(np.asarray(command, dtype=float), nan=0.0, posinf=0.0,
-                                neginf=0.0)
-        command = np.clip(command, -1.0, 1.0)
+        command = np.asarray(command, dtype=float)
+        # Commands are nearly always finite: checking is cheaper than nan_to_num.
+        if not np.isfinite(command).all():
+            command = np.nan_to_num(command, nan=0.0, posinf=0.0, neginf=0.0)
+        command = np.minimum(np.maximum(command, -1.0), 1.0)  # np.clip's value, cheaper
         return self.clamp(np.asarray(theta, dtype=float) + command * self.space.step)
 
     def mid_posture(self):
