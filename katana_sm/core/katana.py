@@ -190,15 +190,19 @@ class KatanaArm(Body):
         theta = np.asarray(theta, dtype=float)
         if theta.shape[-1:] != (4,):
             raise ValueError(f'theta must have shape (..., 4), got {theta.shape}')
-        phi = np.cumsum(theta[..., 1:], axis=-1)  # phi2, phi3, phi4
+        phi = theta[..., 1:].cumsum(axis=-1)  # phi2, phi3, phi4
         return theta[..., 0], phi
 
     def forward(self, theta):
         """Return the tool centre point for joints ``theta`` (``(..., 4)`` -> ``(..., 3)``)."""
         pan, phi = self._angles(theta)
         r = np.cos(phi) @ self.lengths
-        z = self.base_height + np.sin(phi) @ self.lengths
-        return np.stack([r * np.cos(pan), r * np.sin(pan), z], axis=-1)
+        # Filled in place: np.stack's overhead showed in profiles (forward runs every step).
+        x = np.empty(np.shape(r) + (3,))
+        np.multiply(r, np.cos(pan), out=x[..., 0])
+        np.multiply(r, np.sin(pan), out=x[..., 1])
+        np.add(self.base_height, np.sin(phi) @ self.lengths, out=x[..., 2])
+        return x
 
     def jacobian(self, theta):
         """
