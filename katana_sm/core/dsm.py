@@ -29,6 +29,7 @@ Two parts that never mix:
 """
 
 import dataclasses
+import functools
 
 from katana_sm.core.config import check, check_choice, check_range
 from katana_sm.core.model import Model
@@ -98,6 +99,14 @@ class DSMConfig:
         check_range('ridge', self.ridge, 0.0, 1e6)
 
 
+@functools.lru_cache(maxsize=16)
+def _ridge_penalty(n, ridge):
+    """Return the ridge matrix of :func:`local_linear_laws` (made once: it is hot)."""
+    penalty = np.diag(np.r_[0.0, np.full(n, ridge)]) + 1e-12 * np.eye(n + 1)
+    penalty.flags.writeable = False
+    return penalty
+
+
 def local_linear_laws(prototypes, laws, distances, query, bandwidth, ridge):
     """
     Fit each layer's laws around a posture and read the fit there (``local_linear``).
@@ -120,10 +129,12 @@ def local_linear_laws(prototypes, laws, distances, query, bandwidth, ridge):
     d = np.where(valid, distances, 0.0)
     width = np.maximum(d.max(axis=1, keepdims=True), 1e-9) * bandwidth
     w = np.where(valid, np.exp(-(d / width) ** 2), 0.0)
-    design = np.concatenate([np.ones((b, k, 1)), prototypes - query[:, None, :]], axis=2)
+    # [1, p - query] per neighbour, filled in place (as np.concatenate would, cheaper).
+    design = np.empty((b, k, n + 1))
+    design[:, :, 0] = 1.0
+    np.subtract(prototypes, query[:, None, :], out=design[:, :, 1:])
     weighted = np.swapaxes(design, 1, 2) * w[:, None, :]  # (b, n + 1, k)
-    penalty = np.diag(np.r_[0.0, np.full(n, ridge)]) + 1e-12 * np.eye(n + 1)
-    normal = weighted @ design + penalty
+    normal = weighted @ design + _ridge_penalty(n, ridge)
     fit = np.linalg.solve(normal, weighted @ np.where(valid[..., None], laws, 0.0))
     return np.where(valid.any(axis=1)[:, None], fit[:, 0, :], 0.0)
 
