@@ -250,9 +250,15 @@ class DynamicSensoryMotor(Model):
         listed = self._lists[i]
         if listed is not None:
             anchor, index, bound, size = listed
-            if n > size:
-                index = np.concatenate([index, np.arange(size, n)])
-            d = np.abs(layer.prototypes[index] - theta_n).sum(axis=1)
+            if len(index) == size:
+                # A list made when the layer was small holds all of it: scan the layer in
+                # place, no gather (k_smallest's answer does not depend on the order).
+                index = np.arange(n)
+                d = np.abs(layer.prototypes - theta_n).sum(axis=1)
+            else:
+                if n > size:
+                    index = np.concatenate([index, np.arange(size, n)])
+                d = np.abs(layer.prototypes[index] - theta_n).sum(axis=1)
             found, dist = k_smallest(index, d, k)
             moved = float(np.abs(theta_n - anchor).sum())
             if len(found) == min(k, n) and (len(found) == 0 or dist[-1] < bound - moved - 1e-12):
