@@ -488,8 +488,10 @@ class DSMBatch(_SnapshotBatch):
                 rows = np.flatnonzero(stale[:, i])
                 if len(rows):
                     self._rebuild(arms[rows], i, theta_n[rows])
-            # A list built here holds the nearest.
-            order, d = self._nearest_listed(arms, theta_n)
+            # A list built here holds the nearest. Only the arms with a new list are
+            # ordered again: the others' rows would come out the same.
+            redo = np.flatnonzero(stale.any(axis=1))
+            order[redo], d[redo] = self._nearest_listed(arms[redo], theta_n[redo])
         index = np.take_along_axis(self._cand[arms], order, axis=2)
         dist = np.where(index >= 0, np.take_along_axis(d, order, axis=2), np.nan)
         return index, dist, order
