@@ -14,7 +14,8 @@
 
 """SAW categorisation: exact winners at every scale, activities, storage."""
 
-from katana_sm.core.saw import lms_step, nearest_k, Rows, SAW, winners_at, wta
+from katana_sm.core.saw import (l1_distances, lms_step, nearest_k, Rows, SAW, winners_at,
+                                wta)
 import numpy as np
 import pytest
 
@@ -237,3 +238,22 @@ def test_k_nearest_of_a_small_or_empty_layer_is_all_of_it():
         saw.recruit(p)
     index, distance = nearest_k(saw, [0.9, 0.9], 5)
     assert index.tolist() == [1, 0] and distance == pytest.approx([0.2, 1.8])
+
+
+@pytest.mark.parametrize('dims', [1, 3, 4, 7, 8, 11])
+def test_l1_distances_equal_numpys_row_sums_to_the_last_bit(dims):
+    # The fast path adds columns left to right; it must give numpy's sums exactly.
+    rng = np.random.default_rng(dims)
+    for rows in (1, 5, 255, 256, 257, 1000, 2311, 5000):
+        w = rng.uniform(-1.0, 1.0, (rows, dims)) * 10.0 ** rng.uniform(-6, 6, (rows, dims))
+        e = rng.uniform(-1.0, 1.0, dims)
+        assert np.array_equal(l1_distances(w, e), np.abs(w - e).sum(axis=1))
+    # Broadcast shapes, as the batch policies use them.
+    p = rng.uniform(size=(700, dims))
+    q = rng.uniform(size=(6, dims))
+    assert np.array_equal(l1_distances(p[None], q[:, None]),
+                          np.abs(p[None] - q[:, None]).sum(axis=2))
+    c = rng.uniform(size=(9, 4, 48, dims))
+    t = rng.uniform(size=(9, dims))
+    assert np.array_equal(l1_distances(c, t[:, None, None]),
+                          np.abs(c - t[:, None, None]).sum(axis=3))

@@ -33,7 +33,7 @@ import functools
 
 from katana_sm.core.config import check, check_choice, check_range
 from katana_sm.core.model import Model
-from katana_sm.core.saw import k_smallest, nearest_k, Rows, SAW, winners_at
+from katana_sm.core.saw import k_smallest, l1_distances, nearest_k, Rows, SAW, winners_at
 from katana_sm.core.selection import (all_commands, choose_commands, choose_one_jointwise,
                                       limit_checker, negative_distance)
 import numpy as np
@@ -254,11 +254,11 @@ class DynamicSensoryMotor(Model):
                 # A list made when the layer was small holds all of it: scan the layer in
                 # place, no gather (k_smallest's answer does not depend on the order).
                 index = np.arange(n)
-                d = np.abs(layer.prototypes - theta_n).sum(axis=1)
+                d = l1_distances(layer.prototypes, theta_n)
             else:
                 if n > size:
                     index = np.concatenate([index, np.arange(size, n)])
-                d = np.abs(layer.prototypes[index] - theta_n).sum(axis=1)
+                d = l1_distances(layer.prototypes[index], theta_n)
             found, dist = k_smallest(index, d, k)
             moved = float(np.abs(theta_n - anchor).sum())
             if len(found) == min(k, n) and (len(found) == 0 or dist[-1] < bound - moved - 1e-12):

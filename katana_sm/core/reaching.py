@@ -43,6 +43,7 @@ from katana_sm.core.dsm import DynamicSensoryMotor, local_linear_laws
 from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.oracle import Oracle
 from katana_sm.core.reinforcement import ReinforcementStrategy
+from katana_sm.core.saw import l1_distances
 from katana_sm.core.selection import all_commands, choose_commands, limit_checker
 import numpy as np
 from scipy.spatial import cKDTree
@@ -298,7 +299,7 @@ class _Nearest:
             bound[:] = d[:, k]
             index[:] = np.sort(i[:, :k], axis=1)
             return index, bound
-        d = np.abs(self.p[None, :, :] - q[:, None, :]).sum(axis=2)
+        d = l1_distances(self.p[None, :, :], q[:, None, :])
         part = np.argpartition(d, k, axis=1)[:, :k + 1]
         # Order the k + 1 nearest by distance, ties by index (the scan's rule).
         dp = np.take_along_axis(d, part, axis=1)
@@ -464,7 +465,7 @@ class DSMBatch(_SnapshotBatch):
 
     def _nearest_listed(self, arms, theta_n):
         """Order each list by distance then index; return ``(order, distances)``."""
-        d = np.abs(self._cand_p[arms] - theta_n[:, None, None, :]).sum(axis=3)
+        d = l1_distances(self._cand_p[arms], theta_n[:, None, None, :])
         if self.need == 1:
             # Candidates are in index order: argmin's first of equals is the oldest.
             return np.argmin(d, axis=2)[..., None], d

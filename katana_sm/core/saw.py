@@ -52,6 +52,8 @@ _CHUNK = 16
 _OCCUPANCY = 3.0
 # A batch of inputs is scanned in full below this many (input, prototype) pairs.
 _BATCH_SCAN = 2_000_000
+# From this many coordinates on, l1_distances adds columns instead of reducing rows.
+_COLUMNS_FROM = 1024
 
 
 def _group(keys):
@@ -89,6 +91,27 @@ def _shell_tables(g):
         slope = np.where(o > 0, -1.0, np.where(o < 0, 1.0, 0.0))
         tables.append((o, base, slope))
     return tables
+
+
+def l1_distances(w, e):
+    """
+    Return ``np.abs(w - e).sum(axis=-1)``: the L1 distance of each row of ``w`` to ``e``.
+
+    The same values to the last bit, faster for many rows: numpy adds the terms of a
+    row of fewer than 8 left to right (pairwise summation starts at 8), and so does
+    this, column by column, in a few vectorised passes instead of one reduction whose
+    inner loop is 4 terms long (the tests check that the two agree).
+
+    :param w: points, ``(..., n)``.
+    :param e: point(s), broadcastable against ``w``.
+    """
+    n = w.shape[-1]
+    if not 0 < n < 8 or w.size < _COLUMNS_FROM:
+        return np.abs(w - e).sum(axis=-1)
+    d = np.abs(w[..., 0] - e[..., 0])
+    for j in range(1, n):
+        d += np.abs(w[..., j] - e[..., j])
+    return d
 
 
 def k_smallest(index, distance, k):
@@ -503,7 +526,7 @@ class SAW:
             return -1, 0.0
         e = np.asarray(e, dtype=float).reshape(self.n_inputs)
         if self._grid is None:
-            d = np.abs(self._w[:self._n] - e).sum(axis=1)
+            d = l1_distances(self._w[:self._n], e)
             k = int(np.argmin(d))
             best = d[k]
         else:
@@ -563,7 +586,7 @@ def nearest_k(layer, e, k):
         found = layer._grid.nearest_k(w, e, k)
         if found is not None:
             return found
-    return k_smallest(np.arange(len(w)), np.abs(w - e).sum(axis=1), k)
+    return k_smallest(np.arange(len(w)), l1_distances(w, e), k)
 
 
 def winners_at(layers, e):
