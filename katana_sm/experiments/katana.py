@@ -307,7 +307,8 @@ def run_seed(config, seed_index=0, progress=None):
         for key, explorer in explorers.items():
             theta = thetas[key]
             x = body.forward(theta)
-            command = explorer.command(theta)
+            # A goal babbler is handed the hand it would compute itself (one forward less).
+            command = explorer.command(theta, x) if key in seekers else explorer.command(theta)
             for name in feeds[key]:
                 learners[name].learn(theta, command, x)
             thetas[key] = body.step(theta, command)
