@@ -15,10 +15,16 @@
 """The sensorimotor space: joint and sensor bounds, step size, and normalisation."""
 
 import dataclasses
+import functools
 import typing
 
 from katana_sm.core.config import ConfigError
 import numpy as np
+
+
+def _frozen(array):
+    array.flags.writeable = False
+    return array
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,32 +77,43 @@ class SensorimotorSpace:
     def n_sensors(self):
         return len(self.sensor_low)
 
-    @property
+    # The arrays below are made once per space (read-only): models ask for them at
+    # every step, and building them from the tuples each time showed in profiles.
+
+    @functools.cached_property
     def joint_range(self):
-        """Joint range per joint, shape ``(n,)``."""
-        return np.subtract(self.joint_high, self.joint_low)
+        """Joint range per joint, shape ``(n,)`` (read-only)."""
+        return _frozen(np.subtract(self.joint_high, self.joint_low))
 
-    @property
+    @functools.cached_property
     def sensor_scale(self):
-        """World units per normalised sensor unit, shape ``(m,)``."""
-        return np.subtract(self.sensor_high, self.sensor_low)
+        """World units per normalised sensor unit, shape ``(m,)`` (read-only)."""
+        return _frozen(np.subtract(self.sensor_high, self.sensor_low))
 
-    @property
+    @functools.cached_property
     def step_normalised(self):
-        """The step in normalised joint units, shape ``(n,)``."""
-        return self.step / self.joint_range
+        """The step in normalised joint units, shape ``(n,)`` (read-only)."""
+        return _frozen(self.step / self.joint_range)
+
+    @functools.cached_property
+    def _joint_low(self):
+        return _frozen(np.array(self.joint_low))
+
+    @functools.cached_property
+    def _sensor_low(self):
+        return _frozen(np.array(self.sensor_low))
 
     def normalise_joints(self, theta):
-        return (np.asarray(theta, dtype=float) - self.joint_low) / self.joint_range
+        return (np.asarray(theta, dtype=float) - self._joint_low) / self.joint_range
 
     def denormalise_joints(self, theta_n):
-        return np.asarray(theta_n, dtype=float) * self.joint_range + self.joint_low
+        return np.asarray(theta_n, dtype=float) * self.joint_range + self._joint_low
 
     def normalise_sensors(self, x):
-        return (np.asarray(x, dtype=float) - self.sensor_low) / self.sensor_scale
+        return (np.asarray(x, dtype=float) - self._sensor_low) / self.sensor_scale
 
     def denormalise_sensors(self, x_n):
-        return np.asarray(x_n, dtype=float) * self.sensor_scale + self.sensor_low
+        return np.asarray(x_n, dtype=float) * self.sensor_scale + self._sensor_low
 
     def to_arrays(self):
         """Return the space as a dict of arrays (for checkpoints)."""
