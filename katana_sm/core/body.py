@@ -55,8 +55,8 @@ class Body:
     def clamp(self, theta):
         """Clamp joint positions to the joint limits."""
         low, high = self._joint_limits()
-        # np.clip's value, without its wrappers' overhead (called every control step).
-        return np.minimum(np.maximum(theta, low), high)
+        # np.clip itself: minimum/maximum would lose the sign of a -0.0 at a limit of 0.
+        return np.clip(theta, low, high)
 
     def step(self, theta, command):
         """
@@ -69,7 +69,8 @@ class Body:
         # Commands are nearly always finite: checking is cheaper than nan_to_num.
         if not np.isfinite(command).all():
             command = np.nan_to_num(command, nan=0.0, posinf=0.0, neginf=0.0)
-        command = np.minimum(np.maximum(command, -1.0), 1.0)  # np.clip's value, cheaper
+        # np.clip's values, cheaper (they differ only at a bound of 0, -0.0 kept or not).
+        command = np.minimum(np.maximum(command, -1.0), 1.0)
         return self.clamp(np.asarray(theta, dtype=float) + command * self.space.step)
 
     def mid_posture(self):
