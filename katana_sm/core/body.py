@@ -87,4 +87,7 @@ def step_toward(goal, theta, step):
     :param step: joint displacement of a command of 1.
     :return: commands in [-1, 1], the last step toward the goal a fraction.
     """
-    return np.clip(np.nan_to_num((np.asarray(goal) - np.asarray(theta)) / step), -1.0, 1.0)
+    command = (np.asarray(goal) - np.asarray(theta)) / step
+    if not np.isfinite(command).all():  # cheaper than nan_to_num when nothing to replace
+        command = np.nan_to_num(command)
+    return np.minimum(np.maximum(command, -1.0), 1.0)  # np.clip's values at bounds of +-1
