@@ -39,15 +39,20 @@ def all_commands(n_joints):
 
 def negative_distance(x_pred, x_target):
     """Return minus the euclidean distance (the default reward), vectorised."""
-    return -np.linalg.norm(np.asarray(x_pred) - np.asarray(x_target), axis=-1)
+    d = np.asarray(x_pred) - np.asarray(x_target)
+    if d.dtype != np.float64:
+        return -np.linalg.norm(d, axis=-1)
+    # What np.linalg.norm computes for axis=-1, without its checks (it scores every
+    # candidate of every arm at every step).
+    return -np.sqrt(np.add.reduce(d * d, axis=-1))
 
 
 def _best_fraction(moves, to_target):
     """Fraction in [0, 1] of each move that lands nearest the target (``(..., m)``)."""
-    norm2 = np.sum(moves * moves, axis=-1)
-    along = np.sum(moves * to_target, axis=-1)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        fraction = np.where(norm2 > 0.0, along / norm2, 0.0)
+    norm2 = np.add.reduce(moves * moves, axis=-1)
+    along = np.add.reduce(moves * to_target, axis=-1)
+    # along / norm2 where norm2 > 0, else 0 (np.where's values, with no errstate).
+    fraction = np.divide(along, norm2, out=np.zeros(norm2.shape), where=norm2 > 0.0)
     return np.clip(fraction, 0.0, 1.0)
 
 
