@@ -287,17 +287,15 @@ class _Nearest:
             nearest prototype left out (inf when none is).
         """
         b, n = len(q), len(self.p)
+        if self.tree is not None and n > k:
+            d, i = self.tree.query(q, k=k + 1, p=1)
+            return np.sort(i[:, :k], axis=1).astype(int, copy=False), d[:, k].copy()
         index = np.full((b, k), -1)
         bound = np.full(b, np.inf)
         if n == 0:
             return index, bound
         if n <= k:
             index[:, :n] = np.arange(n)
-            return index, bound
-        if self.tree is not None:
-            d, i = self.tree.query(q, k=k + 1, p=1)
-            bound[:] = d[:, k]
-            index[:] = np.sort(i[:, :k], axis=1)
             return index, bound
         d = l1_distances(self.p[None, :, :], q[:, None, :])
         part = np.argpartition(d, k, axis=1)[:, :k + 1]
@@ -437,6 +435,7 @@ class DSMBatch(_SnapshotBatch):
         self._protos = [[np.vstack([m.layers[i].prototypes, np.full((1, n), 1e9)])
                          for i in range(n)] for m in self.models]
         self._combos = all_commands(n)
+        self._layer_axis = np.arange(n)[None, :, None]
         #: Candidate lists built so far (a measure of the search work).
         self.searches = 0
         self.reset()
@@ -481,7 +480,9 @@ class DSMBatch(_SnapshotBatch):
             ``order`` is each one's place in the arm's candidate list.
         """
         order, d = self._nearest_listed(arms, theta_n)
-        d_need = np.take_along_axis(d, order[..., -1:], axis=2)[..., 0]
+        # Indexing by (arm, layer, place) directly, as np.take_along_axis would, cheaper.
+        here, layers = np.arange(len(arms))[:, None, None], self._layer_axis
+        d_need = d[here, layers, order[..., -1:]][..., 0]
         moved = np.abs(self._anchor[arms] - theta_n[:, None, :]).sum(axis=2)
         stale = ~(d_need < self._bound[arms] - moved - 1e-12)
         if np.any(stale):
@@ -493,8 +494,8 @@ class DSMBatch(_SnapshotBatch):
             # ordered again: the others' rows would come out the same.
             redo = np.flatnonzero(stale.any(axis=1))
             order[redo], d[redo] = self._nearest_listed(arms[redo], theta_n[redo])
-        index = np.take_along_axis(self._cand[arms], order, axis=2)
-        dist = np.where(index >= 0, np.take_along_axis(d, order, axis=2), np.nan)
+        index = self._cand[arms[:, None, None], layers, order]
+        dist = np.where(index >= 0, d[here, layers, order], np.nan)
         return index, dist, order
 
     def winners(self, arms, theta_n):
@@ -504,7 +505,7 @@ class DSMBatch(_SnapshotBatch):
     def _fitted_moves(self, arms, theta_n):
         """Return the ``local_linear`` laws (world units per unit command), ``(b, n, m)``."""
         index, dist, order = self.neighbours(arms, theta_n)
-        protos = np.take_along_axis(self._cand_p[arms], order[..., None], axis=2)
+        protos = self._cand_p[arms[:, None, None], self._layer_axis, order]  # (b, n, k, n)
         snaps = self.arms[arms]
         b, n = theta_n.shape
         m, k = self.space.n_sensors, self.need
