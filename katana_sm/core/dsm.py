@@ -29,10 +29,11 @@ Two parts that never mix:
 """
 
 import dataclasses
+import functools
 
 from katana_sm.core.config import check, check_choice, check_range
 from katana_sm.core.model import Model
-from katana_sm.core.saw import k_smallest, nearest_k, Rows, SAW, winners_at
+from katana_sm.core.saw import k_smallest, l1_distances, nearest_k, Rows, SAW, winners_at
 from katana_sm.core.selection import (all_commands, choose_commands, choose_one_jointwise,
                                       limit_checker, negative_distance)
 import numpy as np
@@ -98,6 +99,14 @@ class DSMConfig:
         check_range('ridge', self.ridge, 0.0, 1e6)
 
 
+@functools.lru_cache(maxsize=16)
+def _ridge_penalty(n, ridge):
+    """Return the ridge matrix of :func:`local_linear_laws` (made once: it is hot)."""
+    penalty = np.diag(np.r_[0.0, np.full(n, ridge)]) + 1e-12 * np.eye(n + 1)
+    penalty.flags.writeable = False
+    return penalty
+
+
 def local_linear_laws(prototypes, laws, distances, query, bandwidth, ridge):
     """
     Fit each layer's laws around a posture and read the fit there (``local_linear``).
@@ -120,10 +129,12 @@ def local_linear_laws(prototypes, laws, distances, query, bandwidth, ridge):
     d = np.where(valid, distances, 0.0)
     width = np.maximum(d.max(axis=1, keepdims=True), 1e-9) * bandwidth
     w = np.where(valid, np.exp(-(d / width) ** 2), 0.0)
-    design = np.concatenate([np.ones((b, k, 1)), prototypes - query[:, None, :]], axis=2)
+    # [1, p - query] per neighbour, filled in place (as np.concatenate would, cheaper).
+    design = np.empty((b, k, n + 1))
+    design[:, :, 0] = 1.0
+    np.subtract(prototypes, query[:, None, :], out=design[:, :, 1:])
     weighted = np.swapaxes(design, 1, 2) * w[:, None, :]  # (b, n + 1, k)
-    penalty = np.diag(np.r_[0.0, np.full(n, ridge)]) + 1e-12 * np.eye(n + 1)
-    normal = weighted @ design + penalty
+    normal = weighted @ design + _ridge_penalty(n, ridge)
     fit = np.linalg.solve(normal, weighted @ np.where(valid[..., None], laws, 0.0))
     return np.where(valid.any(axis=1)[:, None], fit[:, 0, :], 0.0)
 
@@ -239,9 +250,15 @@ class DynamicSensoryMotor(Model):
         listed = self._lists[i]
         if listed is not None:
             anchor, index, bound, size = listed
-            if n > size:
-                index = np.concatenate([index, np.arange(size, n)])
-            d = np.abs(layer.prototypes[index] - theta_n).sum(axis=1)
+            if len(index) == size:
+                # A list made when the layer was small holds all of it: scan the layer in
+                # place, no gather (k_smallest's answer does not depend on the order).
+                index = np.arange(n)
+                d = l1_distances(layer.prototypes, theta_n)
+            else:
+                if n > size:
+                    index = np.concatenate([index, np.arange(size, n)])
+                d = l1_distances(layer.prototypes[index], theta_n)
             found, dist = k_smallest(index, d, k)
             moved = float(np.abs(theta_n - anchor).sum())
             if len(found) == min(k, n) and (len(found) == 0 or dist[-1] < bound - moved - 1e-12):
