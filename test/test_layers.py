@@ -31,6 +31,8 @@ ABOVE = {
     'ros': ('katana_sm.nodes', 'katana_sm.experiments', 'katana_sm.graphs',
             'katana_sm.profiles', 'katana_sm.metrics_feed', 'katana_sm.cli'),
     'metrics_feed.py': ('katana_sm.nodes', 'katana_sm.experiments', 'katana_sm.cli'),
+    'sim': ('katana_sm.vision', 'katana_sm.ros', 'katana_sm.nodes', 'katana_sm.experiments',
+            'katana_sm.graphs', 'katana_sm.cli'),
     'nodes': ('katana_sm.experiments', 'katana_sm.graphs', 'katana_sm.cli'),
 }
 

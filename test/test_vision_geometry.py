@@ -16,6 +16,7 @@
 
 import math
 
+from katana_sm.core import poses
 from katana_sm.vision import geometry
 import numpy as np
 import pytest
@@ -84,10 +85,10 @@ def test_quaternion_and_matrix_round_trip():
     for _ in range(20):
         q = rng.normal(size=4)
         q /= np.linalg.norm(q)
-        pose = geometry.pose_from_position_quaternion([1.0, 2.0, 3.0], q)
-        back = geometry.quaternion_from_rotation(pose[:3, :3])
+        pose = poses.pose_from_position_quaternion([1.0, 2.0, 3.0], q)
+        back = poses.quaternion_from_rotation(pose[:3, :3])
         assert np.allclose(back, q) or np.allclose(back, -q)
-        assert np.allclose(geometry.check_pose(pose)[:3, 3], [1.0, 2.0, 3.0])
+        assert np.allclose(poses.check_pose(pose)[:3, 3], [1.0, 2.0, 3.0])
 
 
 def test_bad_camera_matrix_and_pose_are_rejected_by_name():
@@ -96,5 +97,5 @@ def test_bad_camera_matrix_and_pose_are_rejected_by_name():
     with pytest.raises(ValueError, match='positive focal'):
         geometry.check_camera_matrix(np.zeros(9))
     with pytest.raises(ValueError, match='not orthonormal'):
-        geometry.check_pose(np.diag([2.0, 1.0, 1.0, 1.0]))
+        poses.check_pose(np.diag([2.0, 1.0, 1.0, 1.0]))
     assert math.isnan(geometry.sphere_silhouette_area_px(K, [0.0, 0.0, 0.01], 0.05))

@@ -63,12 +63,12 @@ change is answered with a new ``joint_states``.
 from katana_sm.core.config import check_choice, check_range, ConfigError
 from katana_sm.core.driver import ArmDriver, CommandError
 from katana_sm.core.katana import JOINT_NAMES, KatanaArm, SPEED_LIMITS_RAD_S
+from katana_sm.core.poses import pose_from_position_quaternion
 from katana_sm.ros.interface import Node, run
 from katana_sm.ros.messages import (BadMessage, make_diagnostics, make_point, read_array,
                                     read_point, set_stamp)
 from katana_sm.sim.arms import DEFAULT_CAMERA_ORIENTATION, DEFAULT_CAMERA_POSITION
 from katana_sm.sim.arms import DEFAULT_MAX_ACCELERATION, KinematicArm
-from katana_sm.vision.geometry import pose_from_position_quaternion
 from katana_sm.vision.image import image_payload
 import numpy as np
 

@@ -43,10 +43,11 @@ lock-step simulation).
 import time
 
 from katana_sm.core.config import check, check_choice, check_range, ConfigError
+from katana_sm.core.poses import pose_from_position_quaternion
 from katana_sm.ros.interface import Node, run
 from katana_sm.ros.messages import BadMessage, make_diagnostics, make_point, stamp_ns
 from katana_sm.sim.arms import DEFAULT_CAMERA_ORIENTATION, DEFAULT_CAMERA_POSITION
-from katana_sm.vision.geometry import check_camera_matrix, pose_from_position_quaternion
+from katana_sm.vision.geometry import check_camera_matrix
 from katana_sm.vision.image import DEPTH_SCALE, image_array
 from katana_sm.vision.tracker import COLOR_ENCODINGS, DEFAULT_TARGETS, SphereTarget
 from katana_sm.vision.tracker import SphereTracker

@@ -42,9 +42,9 @@ dt)``, ``move_to(q)`` (put the arm at rest at ``q``), ``hold(now_s)`` (stop now)
 import inspect
 
 from katana_sm.core.katana import KatanaArm
+from katana_sm.core.poses import quaternion_from_rotation
 from katana_sm.sim.camera import Intrinsics, look_at
 from katana_sm.sim.world import DEFAULT_CAMERA_EYE, DEFAULT_CAMERA_TARGET, PybulletKatana
-from katana_sm.vision.geometry import quaternion_from_rotation
 import numpy as np
 
 _DEFAULT_POSE = look_at(DEFAULT_CAMERA_EYE, DEFAULT_CAMERA_TARGET)

@@ -13,7 +13,10 @@
 # limitations under the License.
 
 """
-Pinhole geometry for the tracker, in numpy: back-projection, sphere fitting, poses.
+Pinhole geometry for the tracker, in numpy: back-projection, sphere fitting.
+
+Rigid poses (4x4 transforms, quaternions) are :mod:`katana_sm.core.poses`, below
+both the tracker and the simulator.
 
 Pixel coordinates follow ``sensor_msgs/CameraInfo``: integer values are pixel
 centres and ``K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``; the optical frame
@@ -35,57 +38,6 @@ def check_camera_matrix(K):
     if not (K[0, 0] > 0 and K[1, 1] > 0 and np.all(np.isfinite(K))):
         raise ValueError(f'camera matrix K needs positive focal lengths, got {K.tolist()}')
     return K
-
-
-def check_pose(pose, name='camera pose'):
-    """Return ``pose`` as a (4, 4) rigid transform, or raise naming what is wrong."""
-    pose = np.asarray(pose, dtype=float)
-    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
-        raise ValueError(f'{name} must be a finite 4x4 matrix, got shape {pose.shape}')
-    rotation = pose[:3, :3]
-    if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6) \
-            or not np.isclose(np.linalg.det(rotation), 1.0, atol=1e-6):
-        raise ValueError(f'{name} rotation is not orthonormal')
-    return pose
-
-
-def pose_from_position_quaternion(position, quaternion):
-    """
-    Return the 4x4 transform of a position (3,) and a unit quaternion (x, y, z, w).
-
-    This is how a ``geometry_msgs/Pose`` or a TF transform gives the camera
-    optical frame in the arm's base frame.
-    """
-    x, y, z, w = np.asarray(quaternion, dtype=float)
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    if not norm > 1e-9:
-        raise ValueError('quaternion must not be zero')
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    pose = np.eye(4)
-    pose[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                    [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                    [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
-    pose[:3, 3] = np.asarray(position, dtype=float)
-    return pose
-
-
-def quaternion_from_rotation(rotation):
-    """Return the unit quaternion (x, y, z, w) of a 3x3 rotation matrix."""
-    m = np.asarray(rotation, dtype=float)
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
-    if trace > 0:
-        s = 2.0 * math.sqrt(trace + 1.0)
-        q = ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4)
-    else:
-        i = int(np.argmax(np.diag(m)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1e-12, 1.0 + m[i, i] - m[j, j] - m[k, k]))
-        q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
-        q[i] = s / 4
-        q[j] = (m[j, i] + m[i, j]) / s
-        q[k] = (m[k, i] + m[i, k]) / s
-    q = np.asarray(q)
-    return q / np.linalg.norm(q)
 
 
 def project(K, points):

@@ -36,7 +36,8 @@ windows are converted to HSV.
 import dataclasses
 import math
 
-from katana_sm.vision.geometry import back_project, check_camera_matrix, check_pose
+from katana_sm.core.poses import check_pose
+from katana_sm.vision.geometry import back_project, check_camera_matrix
 from katana_sm.vision.geometry import fit_sphere_known_radius, sphere_silhouette_area_px
 import numpy as np
 
