@@ -34,15 +34,6 @@ class Body:
 
     def __init__(self, space):
         self.space = space
-        self._limits = None
-
-    def _joint_limits(self):
-        """Return the joint limits as arrays, made once per space (``step`` is hot)."""
-        limits = getattr(self, '_limits', None)  # absent from bodies pickled before it
-        if limits is None or limits[0] is not self.space:
-            limits = self._limits = (self.space, np.array(self.space.joint_low),
-                                     np.array(self.space.joint_high))
-        return limits[1], limits[2]
 
     @property
     def n_joints(self):
@@ -54,9 +45,9 @@ class Body:
 
     def clamp(self, theta):
         """Clamp joint positions to the joint limits."""
-        low, high = self._joint_limits()
-        # np.clip itself: minimum/maximum would lose the sign of a -0.0 at a limit of 0.
-        return np.clip(theta, low, high)
+        # The space's arrays, made once (``step`` is hot). np.clip itself: minimum and
+        # maximum would lose the sign of a -0.0 at a limit of 0.
+        return np.clip(theta, self.space.joint_low_array, self.space.joint_high_array)
 
     def step(self, theta, command):
         """

@@ -96,24 +96,31 @@ class SensorimotorSpace:
         return _frozen(self.step / self.joint_range)
 
     @functools.cached_property
-    def _joint_low(self):
-        return _frozen(np.array(self.joint_low))
+    def joint_low_array(self):
+        """``joint_low`` as an array, shape ``(n,)`` (read-only)."""
+        return _frozen(np.array(self.joint_low, dtype=float))
 
     @functools.cached_property
-    def _sensor_low(self):
-        return _frozen(np.array(self.sensor_low))
+    def joint_high_array(self):
+        """``joint_high`` as an array, shape ``(n,)`` (read-only)."""
+        return _frozen(np.array(self.joint_high, dtype=float))
+
+    @functools.cached_property
+    def sensor_low_array(self):
+        """``sensor_low`` as an array, shape ``(m,)`` (read-only)."""
+        return _frozen(np.array(self.sensor_low, dtype=float))
 
     def normalise_joints(self, theta):
-        return (np.asarray(theta, dtype=float) - self._joint_low) / self.joint_range
+        return (np.asarray(theta, dtype=float) - self.joint_low_array) / self.joint_range
 
     def denormalise_joints(self, theta_n):
-        return np.asarray(theta_n, dtype=float) * self.joint_range + self._joint_low
+        return np.asarray(theta_n, dtype=float) * self.joint_range + self.joint_low_array
 
     def normalise_sensors(self, x):
-        return (np.asarray(x, dtype=float) - self._sensor_low) / self.sensor_scale
+        return (np.asarray(x, dtype=float) - self.sensor_low_array) / self.sensor_scale
 
     def denormalise_sensors(self, x_n):
-        return np.asarray(x_n, dtype=float) * self.sensor_scale + self._sensor_low
+        return np.asarray(x_n, dtype=float) * self.sensor_scale + self.sensor_low_array
 
     def to_arrays(self):
         """Return the space as a dict of arrays (for checkpoints)."""
