@@ -156,11 +156,13 @@ class RandomBabbling:
         """End every joint's hold now: the next command is drawn afresh."""
         self._remaining[:] = 0
 
-    def command(self, theta):
+    def command(self, theta, x_hand=None):
         """
         Return the next command for posture ``theta``.
 
         :param theta: joint positions (rad), shape ``(n,)``.
+        :param x_hand: unused (random babbling does not look at the hand); there so that
+            every explorer is called alike.
         :return: command in {-1, 0, +1} per joint, shape ``(n,)``.
         """
         theta = np.asarray(theta, dtype=float)

@@ -307,8 +307,8 @@ def run_seed(config, seed_index=0, progress=None):
         for key, explorer in explorers.items():
             theta = thetas[key]
             x = body.forward(theta)
-            # A goal babbler is handed the hand it would compute itself (one forward less).
-            command = explorer.command(theta, x) if key in seekers else explorer.command(theta)
+            # The hand is at hand: a goal babbler would compute it again.
+            command = explorer.command(theta, x)
             for name in feeds[key]:
                 learners[name].learn(theta, command, x)
             thetas[key] = body.step(theta, command)
