@@ -94,11 +94,13 @@ def run(quick=False):
     for profile in ('paper', 'best'):
         protocol = katana.make_config(overrides, profile=profile)
         start = time.perf_counter()
-        result = katana.run_seed(protocol, 0)
+        # As `reproduce katana --seeds 1` runs it: the evaluations in a pool of workers.
+        (result,) = katana.run_seeds(protocol, 1)
         walls[profile] = wall = time.perf_counter() - start
         rows.append({'benchmark': f'katana protocol, one seed, {profile} profile',
                      'case': f'{protocol.steps} babbling steps, {len(result["evaluations"])} '
-                     f'evaluations ({protocol.eval.protocol}), {len(katana.MODELS)} models',
+                     f'evaluations ({protocol.eval.protocol}), {len(katana.MODELS)} models, '
+                     f'evaluated by {protocol.workers} workers',
                      'value': wall, 'unit': 's',
                      'baseline': walls['paper'] if profile == 'best' else None,
                      'target': '<= 60' if not quick else None})

@@ -64,6 +64,33 @@ def test_same_seed_gives_identical_arrays():
                               a['evaluations'][-1]['errors']['DSM'])
 
 
+@pytest.mark.parametrize('protocol', ['continuous', 'static'])
+def test_evaluations_in_a_pool_give_the_results_of_one_process_bit_for_bit(protocol):
+    import concurrent.futures
+    import multiprocessing
+    config = katana.make_config({**TINY, 'eval.protocol': protocol}, profile='best')
+    alone = katana.run_seed(config, 0)
+    seen, jobs = [], []
+
+    class Pool(concurrent.futures.ProcessPoolExecutor):
+        def submit(self, fn, *args):
+            jobs.append(args[3])
+            return super().submit(fn, *args)
+
+    with Pool(2, mp_context=multiprocessing.get_context('fork')) as pool:
+        pooled = katana.run_seed(config, 0, seen.append, pool)
+    # Every model of both groups (before and with the tool) was evaluated in the pool.
+    assert sorted(jobs) == sorted(katana.MODELS * 2)
+    assert [(e['step'], e['tool']) for e in pooled['evaluations']] == \
+        [(e['step'], e['tool']) for e in alone['evaluations']]
+    for a, b in zip(alone['evaluations'], pooled['evaluations']):
+        assert a['neurons'] == b['neurons']
+        for name in katana.MODELS:
+            assert a['errors'][name].tobytes() == b['errors'][name].tobytes(), name
+    # The progress of the jobs done elsewhere is counted too.
+    assert sum(seen) == katana.work_units(config)
+
+
 def test_static_protocol_measures_every_target():
     config = katana.make_config({**TINY, 'eval.protocol': 'static'})
     result = katana.run_seed(config, 0)

@@ -201,55 +201,74 @@ def _rl_generators(seed, snapshots):
     return [np.random.default_rng([seed, 7, s['step'], int(s['tool'])]) for s in snapshots]
 
 
-def _evaluate_group(config, body, task_continuous, task_static, snapshots, seed, tick):
-    """
-    Evaluate every snapshot of one body, all models, batched.
+#: The order in which a group's models go to a pool: the costliest first (DSM's batched
+#: local fits take about two thirds of an evaluation), so the others fill in beside it.
+POOL_ORDER = ('DSM', 'AS', 'NN', 'RL', 'oracle')
 
-    :return: dict model -> list (one per snapshot) of per-stop (or per-target) errors.
+
+def _evaluate_model(config, body, task, name, models, keys, seed):
+    """
+    Evaluate one model's snapshots of one body, all in one batch.
+
+    :param task: the body's task of ``config.eval.protocol``.
+    :param name: one of :data:`MODELS`.
+    :param models: that model's snapshots (None for RL and the oracle, which learn nothing).
+    :param keys: ``(step, tool)`` of each snapshot.
+    :return: ``(snapshots, stops or targets)`` errors (m).
     """
     ev = config.eval
-    n = len(snapshots)
-    oracle = Oracle(body, config.oracle.resolve(config.dsm))
-    out = {}
-    as_models = [s['AS'] for s in snapshots]
-    dsm_models = [s['DSM'] for s in snapshots]
-    nn_models = [s['NN'] for s in snapshots]
+    n = len(keys)
+    snapshots = [{'step': step, 'tool': tool} for step, tool in keys]
     if ev.protocol == 'continuous':
-        task = task_continuous
-        policies = {'AS': ASBatch(as_models), 'DSM': DSMBatch(dsm_models),
-                    'RL': RLBatch(body.space, config.rl, _rl_generators(seed, snapshots)),
-                    'NN': NNBatch(nn_models), 'oracle': OracleBatch(oracle, 1)}
-        for name in MODELS:
-            errors = run_continuous_batch(policies[name], body, task, ev.measure)
-            if name == 'oracle':  # it learns nothing: the same at every snapshot
-                errors = np.repeat(errors, n, axis=0)
-            out[name] = list(errors)
-            tick(ev.iterations)
-        return out
-    task = task_static
+        if name == 'oracle':  # it learns nothing: the same at every snapshot
+            oracle = Oracle(body, config.oracle.resolve(config.dsm))
+            return np.repeat(run_continuous_batch(OracleBatch(oracle, 1), body, task,
+                                                  ev.measure), n, axis=0)
+        policy = {'AS': ASBatch, 'DSM': DSMBatch, 'NN': NNBatch}.get(name)
+        policy = (RLBatch(body.space, config.rl, _rl_generators(seed, snapshots))
+                  if name == 'RL' else policy(models))
+        return run_continuous_batch(policy, body, task, ev.measure)
     k = task.n_targets
+    if name == 'oracle':
+        oracle = Oracle(body, config.oracle.resolve(config.dsm))
+        return np.tile(run_static_batch(OracleBatch(oracle, k), body, task), (n, 1))
     arms = np.repeat(np.arange(n), k)
-    tiled = _tile(task, n)
-    policies = {'AS': ASBatch(as_models, arms), 'DSM': DSMBatch(dsm_models, arms),
-                'RL': RLBatch(body.space, config.rl, _rl_generators(seed, snapshots), arms),
-                'NN': NNBatch(nn_models, arms), 'oracle': OracleBatch(oracle, k)}
-    for name in MODELS:
-        if name == 'oracle':
-            errors = np.tile(run_static_batch(policies[name], body, task), (n, 1))
-        else:
-            errors = run_static_batch(policies[name], body, tiled).reshape(n, k)
-        out[name] = list(errors)
-        tick(ev.static_steps)
-    return out
+    if name == 'RL':
+        policy = RLBatch(body.space, config.rl, _rl_generators(seed, snapshots), arms)
+    else:
+        policy = {'AS': ASBatch, 'DSM': DSMBatch, 'NN': NNBatch}[name](models, arms)
+    return run_static_batch(policy, body, _tile(task, n)).reshape(n, k)
 
 
-def run_seed(config, seed_index=0, progress=None):
+def _group_jobs(config, body, tasks, snapshots, seed):
+    """Return, per model in :data:`POOL_ORDER`, the arguments of :func:`_evaluate_model`."""
+    key = '_tool' if snapshots[0]['tool'] else ''
+    task = tasks[config.eval.protocol + key]
+    keys = [(s['step'], s['tool']) for s in snapshots]
+    return {name: (config, body, task, name,
+                   None if name in ('RL', 'oracle') else [s[name] for s in snapshots],
+                   keys, seed)
+            for name in POOL_ORDER}
+
+
+def _units(config):
+    """Progress units of one model's evaluation of one group."""
+    ev = config.eval
+    return ev.iterations if ev.protocol == 'continuous' else ev.static_steps
+
+
+def run_seed(config, seed_index=0, progress=None, pool=None):
     """
     Run the protocol for one seed.
 
     :param config: a :class:`KatanaExperimentConfig`.
     :param seed_index: the run's seed is ``config.seed + seed_index``.
     :param progress: optional callback ``progress(units)`` (see :func:`work_units`).
+    :param pool: optional :class:`concurrent.futures.Executor` of processes. With one,
+        each model's evaluation of a group is a job in it: the group before the tool
+        as soon as the tool is taken (while the babbling goes on here), the last group
+        when the babbling ends. The results are those of a run without a pool, bit
+        for bit (the same batches are computed, elsewhere).
     :return: dict with ``seed``, ``evaluations`` (list of dicts: ``step``, ``tool``,
         ``neurons`` per model, ``errors`` per model as arrays in metres), the task
         facts and ``wall_time_s``.
@@ -289,9 +308,13 @@ def run_seed(config, seed_index=0, progress=None):
     body = arm
     thetas = {key: arm.mid_posture() for key in explorers}
     tool_on = False
+    jobs = {}  # tool -> {model: future}
     for step in range(config.steps + 1):
         if config.has_tool and step == config.tool.at_step:
             snapshot(step, False)  # the last evaluation without the tool
+            if pool is not None:
+                jobs[False] = {name: pool.submit(_evaluate_model, *args) for name, args in
+                               _group_jobs(config, arm, tasks, snapshots[False], seed).items()}
             body, tool_on = tool_arm, True
             for explorer in explorers.values():
                 if isinstance(explorer, GoalBabbling):
@@ -315,21 +338,33 @@ def run_seed(config, seed_index=0, progress=None):
         tick()
     babble_time = time.perf_counter() - started
     babbling = explorers['DSM' if 'DSM' in explorers else 'shared']
-    evaluations = []
+    errors = {}
     for tool in (False, True):
         group = snapshots[tool]
-        if not group:
+        if not group or tool in jobs:
             continue
         body = tool_arm if tool else arm
-        key = '_tool' if tool else ''
-        errors = _evaluate_group(config, body, tasks['continuous' + key], tasks['static' + key],
-                                 group, seed, tick)
-        for j, snap in enumerate(group):
+        args = _group_jobs(config, body, tasks, group, seed)
+        if pool is not None:
+            jobs[tool] = {name: pool.submit(_evaluate_model, *a) for name, a in args.items()}
+            continue
+        errors[tool] = {}
+        for name in MODELS:
+            errors[tool][name] = _evaluate_model(*args[name])
+            tick(_units(config))
+    for tool, futures in sorted(jobs.items()):
+        errors[tool] = {}
+        for name in MODELS:
+            errors[tool][name] = futures[name].result()
+            tick(_units(config))
+    evaluations = []
+    for tool in errors:
+        for j, snap in enumerate(snapshots[tool]):
             evaluations.append({
                 'step': snap['step'], 'tool': tool,
                 'neurons': {'AS': snap['AS'].n_neurons, 'DSM': snap['DSM'].n_neurons,
                             'RL': 0, 'NN': snap['NN'].n_neurons, 'oracle': 0},
-                'errors': {name: np.asarray(errors[name][j]) for name in MODELS}})
+                'errors': {name: np.asarray(errors[tool][name][j]) for name in MODELS}})
     tick.flush()
     evaluations.sort(key=lambda e: (e['step'], e['tool']))
     return {'seed': seed, 'evaluations': evaluations, 'target_scale': tasks['scale'],
@@ -421,18 +456,26 @@ def run_seeds(config, seeds=1, progress=None):
     """
     Run ``seeds`` seeds, in parallel processes when ``config.workers > 1``.
 
+    A single seed with ``config.workers > 1`` runs here, its evaluations in a pool of
+    ``workers`` processes (see :func:`run_seed`); the results are the same either way.
+
     :param progress: optional callback ``progress(units)``.
     :return: list of :func:`run_seed` results, in seed order.
     """
     seeds = int(seeds)
     if seeds < 1:
         raise ValueError(f'seeds must be >= 1, got {seeds}')
-    workers = min(config.workers, seeds)
-    if workers == 1:
-        return [run_seed(config, k, progress) for k in range(seeds)]
     # fork where there is one: a script calling this needs no __main__ guard.
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context('fork' if 'fork' in methods else 'spawn')
+    if seeds == 1 and config.workers > 1:
+        # One seed: the other workers evaluate while this process babbles.
+        with concurrent.futures.ProcessPoolExecutor(config.workers,
+                                                    mp_context=context) as pool:
+            return [run_seed(config, 0, progress, pool)]
+    workers = min(config.workers, seeds)
+    if workers == 1:
+        return [run_seed(config, k, progress) for k in range(seeds)]
     progress_queue = context.Queue()
     with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context,
                                                 initializer=_init_worker,
