@@ -19,8 +19,14 @@ Fast DDS (2.14, ROS 2 Jazzy's rmw_fastrtps_cpp): every participant on loopback o
 Every process katana_sm starts on rclpy gets this file as FASTRTPS_DEFAULT_PROFILES_FILE
 unless KATANA_SM_DDS_RANGE=subnet. By hand, for `ros2 run`:
     export FASTRTPS_DEFAULT_PROFILES_FILE=<this file>
-One UDPv4 transport bound to 127.0.0.1 replaces the built-in ones (UDPv4 on every
-interface and shared memory); discovery is unicast to 127.0.0.1, no multicast.
+Two transports replace the built-in ones (UDPv4 on every interface and shared memory):
+a UDPv4 transport bound to 127.0.0.1, for discovery and for peers that have no shared
+memory with us (another vendor, such as Cyclone DDS), and Fast DDS's shared-memory
+transport, which sends nothing on any network and which Fast DDS prefers between two
+of its participants on this host (a JointState round trip between two processes:
+p50 1.00 ms against 1.14-1.24 ms on UDP alone, measured here). Discovery is unicast to
+127.0.0.1, no multicast; user data goes to the locators each transport announces (no
+default unicast list, which would pin user data to UDP).
 maxInitialPeersRange: how many participants of one host and domain the initial peer
 probes (Fast DDS's default, 4, leaves the fifth process of a graph undiscovered).
 initialAnnouncements: 20 at 100 ms (Fast DDS's default: 5), so that processes of a
@@ -37,11 +43,16 @@ graph started together find each other in their first two seconds.
           <address>127.0.0.1</address>
         </interfaceWhiteList>
       </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>katana_sm_shm</transport_id>
+        <type>SHM</type>
+      </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="katana_sm_loopback" is_default_profile="true">
       <rtps>
         <userTransports>
           <transport_id>katana_sm_loopback_udpv4</transport_id>
+          <transport_id>katana_sm_shm</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
@@ -70,13 +81,6 @@ graph started together find each other in their first two seconds.
             </locator>
           </initialPeersList>
         </builtin>
-        <defaultUnicastLocatorList>
-          <locator>
-            <udpv4>
-              <address>127.0.0.1</address>
-            </udpv4>
-          </locator>
-        </defaultUnicastLocatorList>
       </rtps>
     </participant>
     <!-- A reliable reader of another vendor (Cyclone DDS) that matches a writer which has

@@ -92,24 +92,30 @@ def test_with_the_subnet_opt_in_the_users_own_configuration_applies():
 def test_the_fast_dds_profile_keeps_every_socket_on_127_0_0_1():
     ns = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
     root = ElementTree.parse(dds_config.FASTDDS_PROFILE).getroot()
-    (transport,) = root.findall('.//f:transport_descriptor', ns)
-    assert transport.findtext('f:type', namespaces=ns) == 'UDPv4'
-    assert [a.text for a in transport.findall('f:interfaceWhiteList/f:address', ns)] == \
+    transports = {t.findtext('f:type', namespaces=ns): t
+                  for t in root.findall('.//f:transport_descriptor', ns)}
+    # UDP bound to loopback, and shared memory (which no network carries): nothing else.
+    assert sorted(transports) == ['SHM', 'UDPv4']
+    udp = transports['UDPv4']
+    assert [a.text for a in udp.findall('f:interfaceWhiteList/f:address', ns)] == \
         ['127.0.0.1']
     # More than the processes of any graph here (the demo has 9): Fast DDS's default,
     # 4, leaves the fifth participant undiscovered.
-    assert int(transport.findtext('f:maxInitialPeersRange', namespaces=ns)) >= 32
+    assert int(udp.findtext('f:maxInitialPeersRange', namespaces=ns)) >= 32
     (participant,) = root.findall('.//f:participant', ns)
     assert participant.get('is_default_profile') == 'true'
     rtps = participant.find('f:rtps', ns)
     assert rtps.findtext('f:useBuiltinTransports', namespaces=ns) == 'false'
-    assert [t.text for t in rtps.findall('f:userTransports/f:transport_id', ns)] == \
-        [transport.findtext('f:transport_id', namespaces=ns)]
-    for where in ('f:builtin/f:metatrafficUnicastLocatorList', 'f:builtin/f:initialPeersList',
-                  'f:defaultUnicastLocatorList'):
+    assert sorted(t.text for t in rtps.findall('f:userTransports/f:transport_id', ns)) == \
+        sorted(t.findtext('f:transport_id', namespaces=ns) for t in transports.values())
+    for where in ('f:builtin/f:metatrafficUnicastLocatorList', 'f:builtin/f:initialPeersList'):
         addresses = [a.text for a in rtps.findall(f'{where}/f:locator/f:udpv4/f:address', ns)]
         assert addresses == ['127.0.0.1'], where
     assert rtps.find('f:builtin/f:metatrafficMulticastLocatorList', ns) is None
+    # No default unicast list: it would pin user data to UDP; each transport announces
+    # its own (UDP: the whitelisted 127.0.0.1 only; the namespace test counts packets).
+    assert rtps.find('f:defaultUnicastLocatorList', ns) is None
+    assert rtps.find('f:defaultMulticastLocatorList', ns) is None
 
 
 def test_fast_dds_writers_heartbeat_often_enough_for_a_late_cyclone_reader():
