@@ -257,6 +257,42 @@ def test_dsm_neighbour_lists_stay_the_exact_nearest_while_it_recruits():
     assert model.n_neurons > 4 * 24
 
 
+@pytest.mark.parametrize('interpolation', ['winner', 'local_linear'])
+def test_dsm_learns_with_the_winners_a_full_search_finds_though_acting_searched_first(
+        interpolation):
+    # Acting at a posture keeps its winners for learning there one step later; what
+    # was recruited in between must still win where it is nearer.
+    from katana_sm.core.saw import winners_at
+    arm = KatanaArm()
+    model = DynamicSensoryMotor(arm.space, DSMConfig(vigilance=0.003,
+                                                     interpolation=interpolation))
+    babbler = RandomBabbling(arm.space, np.random.default_rng(3))
+    target = arm.forward(arm.mid_posture() + 0.3)
+    theta, hits, grown = arm.mid_posture(), 0, 0
+    for _ in range(1500):
+        command = babbler.command(theta)
+        model.act(theta, arm.forward(theta), target)
+        if model._prev is not None:
+            p_theta = model._prev[0]
+            kept = [e for e in model._seen if np.array_equal(e[0], p_theta)]
+            hits += bool(kept)
+            grown += bool(kept) and kept[0][2] != [len(layer) for layer in model.layers]
+            expected = [k for k, _ in winners_at(model.layers, p_theta)]
+            assert model._winner_laws(p_theta)[1].tolist() == expected
+        model.learn(theta, command, arm.forward(theta))
+        theta = arm.step(theta, command)
+    # Every step reused acting's search; in many a layer had grown since.
+    assert hits == 1499 and grown > 100, (hits, grown)
+    # A prototype recruited right at the posture, after the search there, wins.
+    theta_n = arm.space.normalise_joints(theta)
+    model.act(theta, arm.forward(theta), target)
+    layer = model.layers[0]
+    layer.recruit(theta_n)
+    model._laws[0].append(np.zeros(arm.space.n_sensors))
+    model._counts[0].append(1.0)
+    assert model._winner_laws(theta_n)[1][0] == len(layer) - 1
+
+
 def test_nearest_inverse_remembers_every_sample_and_goes_to_the_nearest_posture(linear_body):
     model = NearestInverse(linear_body.space)
     for theta in ([0.1, 0.2], [-0.4, 0.3], [0.3, -0.3]):

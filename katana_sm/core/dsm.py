@@ -164,6 +164,8 @@ class DynamicSensoryMotor(Model):
         self._combos = all_commands(n)
         # Per layer, the neighbours of local_linear at an anchor posture (see _neighbours).
         self._lists = [None] * n
+        # The winners at the last three postures searched (see _remember_winners).
+        self._seen = []
         self.reset()
 
     # -- introspection -------------------------------------------------------------
@@ -191,11 +193,45 @@ class DynamicSensoryMotor(Model):
         """Return the winners' laws at ``theta_n`` (zeros for empty layers), ``(n, m)``."""
         out = np.zeros((self.space.n_joints, self.space.n_sensors))
         ks = np.full(self.space.n_joints, -1)
-        for i, (k, _) in enumerate(winners_at(self.layers, theta_n)):
+        for seen in self._seen:
+            if np.array_equal(seen[0], theta_n):
+                found = [self._still_winner(i, k, size, theta_n)
+                         for i, (k, size) in enumerate(zip(seen[1], seen[2]))]
+                break
+        else:
+            found = [k for k, _ in winners_at(self.layers, theta_n)]
+        for i, k in enumerate(found):
             if k >= 0:
                 out[i] = self._laws[i].array[k]
                 ks[i] = k
+        self._remember_winners(theta_n, found)
         return out, ks
+
+    def _remember_winners(self, theta_n, ks):
+        """
+        Keep each layer's winner at ``theta_n`` and the layer's size then.
+
+        Learning asks for the winners at the posture the last step acted from (its
+        ``_prev``): the search made there when acting answers it, once the prototypes
+        recruited since are checked (:meth:`_still_winner`). Acting at the next
+        posture and learning's own search come in between: the last three postures
+        are kept.
+        """
+        entry = (np.array(theta_n, dtype=float), [int(k) for k in ks],
+                 [len(layer) for layer in self.layers])
+        self._seen = [entry] + [e for e in self._seen[:2]
+                                if not np.array_equal(e[0], entry[0])]
+
+    def _still_winner(self, i, k, size, theta_n):
+        """Return layer ``i``'s winner at ``theta_n``, given it was ``k`` at ``size`` prototypes."""
+        n = len(self.layers[i])
+        if n == size:
+            return k
+        # Layers only grow: the winner is the old one or one recruited since. argmin
+        # takes the first of equal distances: the oldest, as the full search does.
+        rows = np.arange(size, n) if k < 0 else np.r_[k, np.arange(size, n)]
+        d = l1_distances(self.layers[i].prototypes[rows], theta_n)
+        return int(rows[int(np.argmin(d))])
 
     def laws_at(self, theta_n):
         """
@@ -210,11 +246,15 @@ class DynamicSensoryMotor(Model):
         protos = np.zeros((n, k, n))
         laws = np.zeros((n, k, m))
         dist = np.full((n, k), np.nan)
+        winners = []
         for i, layer in enumerate(self.layers):
             index, d = self._neighbours(i, theta_n)
             protos[i, :len(index)] = layer.prototypes[index]
             laws[i, :len(index)] = self._laws[i].array[index]
             dist[i, :len(index)] = d
+            # The nearest, ties to the oldest: the winner (see _winner_laws).
+            winners.append(index[0] if len(index) else -1)
+        self._remember_winners(theta_n, winners)
         return local_linear_laws(protos, laws, dist, np.broadcast_to(theta_n, (n, n)),
                                  self.config.bandwidth, self.config.ridge)
 
@@ -384,6 +424,7 @@ class DynamicSensoryMotor(Model):
             self._laws[i].load(laws)
             self._counts[i].load(counts[:, None])
             self._lists[i] = None
+        self._seen = []
         if 'stream/theta' in state:
             self._prev = tuple(np.array(state[f'stream/{k}'], dtype=float)
                                for k in ('theta', 'command', 'x'))
