@@ -223,7 +223,7 @@ class DynamicSensoryMotor(Model):
                                 if not np.array_equal(e[0], entry[0])]
 
     def _still_winner(self, i, k, size, theta_n):
-        """Return layer ``i``'s winner at ``theta_n``, given it was ``k`` at ``size`` prototypes."""
+        """Return layer ``i``'s winner at ``theta_n``: ``k`` when it had ``size`` prototypes."""
         n = len(self.layers[i])
         if n == size:
             return k
