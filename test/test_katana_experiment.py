@@ -70,17 +70,23 @@ def test_evaluations_in_a_pool_give_the_results_of_one_process_bit_for_bit(proto
     import multiprocessing
     config = katana.make_config({**TINY, 'eval.protocol': protocol}, profile='best')
     alone = katana.run_seed(config, 0)
-    seen, jobs = [], []
+    seen, jobs, streams = [], [], []
 
     class Pool(concurrent.futures.ProcessPoolExecutor):
         def submit(self, fn, *args):
-            jobs.append(args[3])
+            if fn is katana._babble_stream:
+                streams.append(args[2])
+            else:
+                jobs.append(args[3])
             return super().submit(fn, *args)
 
     with Pool(2, mp_context=multiprocessing.get_context('fork')) as pool:
         pooled = katana.run_seed(config, 0, seen.append, pool)
-    # Every model of both groups (before and with the tool) was evaluated in the pool.
+    # AS's random babbling ran in the pool beside DSM's goal babbling, and every model of
+    # both groups (before and with the tool) was evaluated there.
+    assert streams == ['shared']
     assert sorted(jobs) == sorted(katana.MODELS * 2)
+    assert pooled['goals'] == alone['goals'] and pooled['bounces'] == alone['bounces']
     assert [(e['step'], e['tool']) for e in pooled['evaluations']] == \
         [(e['step'], e['tool']) for e in alone['evaluations']]
     for a, b in zip(alone['evaluations'], pooled['evaluations']):

@@ -257,68 +257,67 @@ def _units(config):
     return ev.iterations if ev.protocol == 'continuous' else ev.static_steps
 
 
-def run_seed(config, seed_index=0, progress=None, pool=None):
+def _streams(config):
     """
-    Run the protocol for one seed.
+    Return the babbling streams of a run: ``{key: learners it feeds}``.
 
-    :param config: a :class:`KatanaExperimentConfig`.
-    :param seed_index: the run's seed is ``config.seed + seed_index``.
-    :param progress: optional callback ``progress(units)`` (see :func:`work_units`).
-    :param pool: optional :class:`concurrent.futures.Executor` of processes. With one,
-        each model's evaluation of a group is a job in it: the group before the tool
-        as soon as the tool is taken (while the babbling goes on here), the last group
-        when the babbling ends. The results are those of a run without a pool, bit
-        for bit (the same batches are computed, elsewhere).
-    :return: dict with ``seed``, ``evaluations`` (list of dicts: ``step``, ``tool``,
-        ``neurons`` per model, ``errors`` per model as arrays in metres), the task
-        facts and ``wall_time_s``.
+    Every learner that seeks its own goals (``babble.goal_models``) babbles on its own
+    arm (key: its name); the random babbling drives one arm for all the others (key
+    ``shared``), as those arms would stay identical. The reference NN learns from
+    DSM's stream.
     """
-    started = time.perf_counter()
-    tick = _Ticker(progress)
-    seed = config.seed + seed_index
-    streams = np.random.SeedSequence(seed).spawn(3)
-    rng_babble, rng_task, rng_static = (np.random.default_rng(s) for s in streams)
-    arm = config.arm.body(config.tool.length)
-    tool_arm = arm.with_tool(config.tool.length)
-    tasks = build_tasks(config, arm, tool_arm, rng_task, rng_static)
-    as_model = AbsoluteStrategy(arm.space, config.as_)
-    dsm = DynamicSensoryMotor(arm.space, config.dsm)
-    reference = NearestInverse(arm.space)
-    learners = {'AS': as_model, 'DSM': dsm, 'NN': reference}
-    # The random babbling drives every arm whose learner does not seek its own goals;
-    # as those arms stay identical, one arm serves them all. The reference learns from
-    # DSM's stream.
     seekers = config.babble.goal_models if config.babble.mode == 'goal' else ()
-    explorers, feeds = {}, {}
-    for name in seekers:
-        explorers[name] = GoalBabbling(arm, exploration_generator(seed, name), config.babble,
-                                       learners[name].act)
-        feeds[name] = (name, 'NN') if name == 'DSM' else (name,)
+    streams = {name: (name, 'NN') if name == 'DSM' else (name,) for name in seekers}
     shared = tuple(n for n in ('AS', 'DSM') if n not in seekers)
     if shared:
-        explorers['shared'] = RandomBabbling(arm.space, rng_babble, config.babble)
-        feeds['shared'] = shared + (('NN',) if 'DSM' in shared else ())
+        streams['shared'] = shared + (('NN',) if 'DSM' in shared else ())
+    return streams
+
+
+def _babble_stream(config, seed, key, names, tick=None, at_tool=None):
+    """
+    Babble one stream of a run (see :func:`_streams`) over the whole protocol.
+
+    The streams share nothing (arm, generator, learners), so running them one after
+    the other, or in different processes, gives what running them in step would.
+
+    :param names: the learners it feeds.
+    :param tick: progress callback (called per step and per snapshot), or None.
+    :param at_tool: called with the snapshots before the tool once they are all taken.
+    :return: dict: ``snapshots`` (``{tool: [{'step', 'tool', name: copy}]}``), the
+        explorer's ``blocked_steps``, ``bounces``, ``goals`` (``[drawn, reached]`` or
+        None) and ``dsm_neurons_per_layer`` (or None).
+    """
+    arm = config.arm.body(config.tool.length)
+    tool_arm = arm.with_tool(config.tool.length)
+    make = {'AS': lambda: AbsoluteStrategy(arm.space, config.as_),
+            'DSM': lambda: DynamicSensoryMotor(arm.space, config.dsm),
+            'NN': lambda: NearestInverse(arm.space)}
+    learners = {name: make[name]() for name in names}
+    if key == 'shared':
+        rng_babble = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[0])
+        explorer = RandomBabbling(arm.space, rng_babble, config.babble)
+    else:
+        explorer = GoalBabbling(arm, exploration_generator(seed, key), config.babble,
+                                learners[key].act)
+    tick = tick if tick is not None else (lambda n=1: None)
     snapshots = {False: [], True: []}
 
     def snapshot(step, tool):
-        snapshots[tool].append({'step': step, 'tool': tool, 'AS': _copy(as_model),
-                                'DSM': _copy(dsm), 'NN': _copy(reference)})
+        snapshots[tool].append({'step': step, 'tool': tool,
+                                **{name: _copy(model) for name, model in learners.items()}})
         tick()
 
-    body = arm
-    thetas = {key: arm.mid_posture() for key in explorers}
-    tool_on = False
-    jobs = {}  # tool -> {model: future}
+    body, tool_on = arm, False
+    theta = arm.mid_posture()
     for step in range(config.steps + 1):
         if config.has_tool and step == config.tool.at_step:
             snapshot(step, False)  # the last evaluation without the tool
-            if pool is not None:
-                jobs[False] = {name: pool.submit(_evaluate_model, *args) for name, args in
-                               _group_jobs(config, arm, tasks, snapshots[False], seed).items()}
+            if at_tool is not None:
+                at_tool(snapshots[False])
             body, tool_on = tool_arm, True
-            for explorer in explorers.values():
-                if isinstance(explorer, GoalBabbling):
-                    explorer.body = tool_arm
+            if isinstance(explorer, GoalBabbling):
+                explorer.body = tool_arm
             # The hand jumps when the tool is taken: the sample stream is broken.
             for model in learners.values():
                 model.reset()
@@ -327,17 +326,75 @@ def run_seed(config, seed_index=0, progress=None, pool=None):
             snapshot(step, tool_on)
         if step == config.steps:
             break
-        for key, explorer in explorers.items():
-            theta = thetas[key]
-            x = body.forward(theta)
-            # The hand is at hand: a goal babbler would compute it again.
-            command = explorer.command(theta, x)
-            for name in feeds[key]:
-                learners[name].learn(theta, command, x)
-            thetas[key] = body.step(theta, command)
+        x = body.forward(theta)
+        # The hand is at hand: a goal babbler would compute it again.
+        command = explorer.command(theta, x)
+        for model in learners.values():
+            model.learn(theta, command, x)
+        theta = body.step(theta, command)
         tick()
+    return {'snapshots': snapshots, 'blocked_steps': explorer.blocked_steps,
+            'bounces': explorer.bounces,
+            'goals': ([explorer.goals, explorer.reached]
+                      if isinstance(explorer, GoalBabbling) else None),
+            'dsm_neurons_per_layer': (learners['DSM'].neurons_per_layer
+                                      if 'DSM' in learners else None)}
+
+
+def _merge(parts):
+    """Join the snapshots of several streams, taken at the same steps, into one list."""
+    return {tool: [{key: value for snap in group for key, value in snap.items()}
+                   for group in zip(*(part['snapshots'][tool] for part in parts))]
+            for tool in (False, True)}
+
+
+def run_seed(config, seed_index=0, progress=None, pool=None):
+    """
+    Run the protocol for one seed.
+
+    :param config: a :class:`KatanaExperimentConfig`.
+    :param seed_index: the run's seed is ``config.seed + seed_index``.
+    :param progress: optional callback ``progress(units)`` (see :func:`work_units`).
+    :param pool: optional :class:`concurrent.futures.Executor` of processes. With one,
+        the babbling streams other than DSM's (see :func:`_streams`) run in it beside
+        DSM's, and each model's evaluation of a group is a job in it: the group before
+        the tool as soon as the tool is taken (while the babbling goes on here), the
+        last group when the babbling ends. The results are those of a run without a
+        pool, bit for bit (the same streams and batches are computed, elsewhere).
+    :return: dict with ``seed``, ``evaluations`` (list of dicts: ``step``, ``tool``,
+        ``neurons`` per model, ``errors`` per model as arrays in metres), the task
+        facts and ``wall_time_s``.
+    """
+    started = time.perf_counter()
+    tick = _Ticker(progress)
+    seed = config.seed + seed_index
+    streams = np.random.SeedSequence(seed).spawn(3)
+    rng_task, rng_static = (np.random.default_rng(s) for s in streams[1:])
+    arm = config.arm.body(config.tool.length)
+    tool_arm = arm.with_tool(config.tool.length)
+    tasks = build_tasks(config, arm, tool_arm, rng_task, rng_static)
+    feeds = _streams(config)
+    # DSM's stream, the costliest, runs here (and reports progress); the others run in
+    # the pool if there is one, else here after it.
+    main = next(key for key, names in feeds.items() if 'DSM' in names)
+    others = {key: pool.submit(_babble_stream, config, seed, key, names)
+              for key, names in feeds.items() if key != main} if pool is not None else {}
+    jobs = {}  # tool -> {model: future}
+
+    def at_tool(before):
+        if pool is not None:
+            group = _merge([{'snapshots': {False: before, True: []}}]
+                           + [f.result() for f in others.values()])[False]
+            jobs[False] = {name: pool.submit(_evaluate_model, *args) for name, args in
+                           _group_jobs(config, arm, tasks, group, seed).items()}
+
+    parts = {main: _babble_stream(config, seed, main, feeds[main], tick, at_tool)}
+    for key, names in feeds.items():
+        if key != main:
+            parts[key] = (others[key].result() if key in others
+                          else _babble_stream(config, seed, key, names))
     babble_time = time.perf_counter() - started
-    babbling = explorers['DSM' if 'DSM' in explorers else 'shared']
+    snapshots = _merge(list(parts.values()))
     errors = {}
     for tool in (False, True):
         group = snapshots[tool]
@@ -367,11 +424,13 @@ def run_seed(config, seed_index=0, progress=None, pool=None):
                 'errors': {name: np.asarray(errors[tool][name][j]) for name in MODELS}})
     tick.flush()
     evaluations.sort(key=lambda e: (e['step'], e['tool']))
+    # The babbling's facts are those of DSM's stream.
+    babbling = parts[main]
     return {'seed': seed, 'evaluations': evaluations, 'target_scale': tasks['scale'],
-            'blocked_steps': babbling.blocked_steps, 'bounces': babbling.bounces,
-            'goals': {name: [e.goals, e.reached] for name, e in explorers.items()
-                      if isinstance(e, GoalBabbling)},
-            'dsm_neurons_per_layer': dsm.neurons_per_layer,
+            'blocked_steps': babbling['blocked_steps'], 'bounces': babbling['bounces'],
+            'goals': {key: parts[key]['goals'] for key in feeds
+                      if parts[key]['goals'] is not None},
+            'dsm_neurons_per_layer': babbling['dsm_neurons_per_layer'],
             'babble_time_s': babble_time, 'wall_time_s': time.perf_counter() - started}
 
 
