@@ -32,6 +32,7 @@ callback that is running, so a node's ``destroy_node`` still has a live context 
 save a checkpoint, to send a last stop command).
 """
 
+import functools
 import importlib
 import os
 import signal
@@ -132,8 +133,9 @@ class NodeImpl:
         self.node.destroy_node()
 
 
+@functools.lru_cache(maxsize=None)
 def message_type(name):
-    """Return rclpy's generated class, e.g. ``sensor_msgs.msg.JointState``."""
+    """Return rclpy's generated class, e.g. ``sensor_msgs.msg.JointState`` (looked up once)."""
     package, _, type_name = normalize_type_name(name).split('/')
     try:
         module = importlib.import_module(package + '.msg')
