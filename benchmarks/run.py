@@ -28,6 +28,10 @@ import os
 import pkgutil
 import sys
 
+# As the command line does (katana_sm/cli.py): one OpenBLAS thread per process unless
+# set, before any benchmark imports numpy, so that the harness is timed as it runs.
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+
 
 def _format(value):
     if value is None:

@@ -33,8 +33,13 @@ import importlib
 import os
 import sys
 
-from katana_sm.core.checkpoint import CheckpointError
-from katana_sm.core.config import ConfigError, parse_assignments
+# The harness makes many small array operations, in processes of its own (its
+# workers): OpenBLAS's threads add nothing to them but contention, and spin between
+# calls. One per process unless the user sets it; before numpy is first imported.
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
+
+from katana_sm.core.checkpoint import CheckpointError  # noqa: E402
+from katana_sm.core.config import ConfigError, parse_assignments  # noqa: E402
 
 
 def _reproduce_toy(args):
