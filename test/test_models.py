@@ -240,6 +240,64 @@ def test_dsm_local_linear_laws_are_nearer_the_true_jacobian_than_the_winners():
     assert error(fitted) < 0.8 * error(winner)
 
 
+def _dsm_with_old_laws(learn_interpolated):
+    """A 1-DOF DSM whose prototypes at 0.05, 0.15, ..., 0.95 all hold the law 0.01."""
+    body = ToyArm()
+    # The vigilance is too wide for the moves below to recruit: only LMS steps.
+    model = DynamicSensoryMotor(body.space, DSMConfig(
+        vigilance=0.5, lms_rate=0.1, interpolation='local_linear', neighbours=6,
+        learn_interpolated=learn_interpolated))
+    for p in np.arange(0.05, 1.0, 0.1):
+        model.layers[0].recruit(np.array([p]))
+        model._laws[0].append(np.array([0.01]))
+        model._counts[0].append(1.0)
+    return model
+
+
+@pytest.mark.parametrize('learn_interpolated', [False, True])
+def test_dsm_learning_interpolated_laws_corrects_the_old_laws_it_acts_with(learn_interpolated):
+    # The body changed: at 0.42 a command of +1 now moves the hand by 0.03, not 0.01.
+    model = _dsm_with_old_laws(learn_interpolated)
+    theta, x = np.array([0.42]), np.array([0.2])
+    for _ in range(100):
+        model.learn(theta, [1.0], x)
+        x = x + 0.03
+    assert model.n_neurons == 10
+    read = model.laws_at(np.array([0.42]))[0, 0]
+    laws = model.laws(0)[:, 0]
+    if learn_interpolated:
+        # The law acting reads there is the new one, and the old laws around moved.
+        assert read == pytest.approx(0.03, abs=1e-4)
+        assert np.all(laws[[3, 4]] > 0.02)
+    else:
+        # Only the winner (the prototype at 0.45) moved: the fit still blends old laws.
+        assert laws[4] == pytest.approx(0.03, abs=1e-4)
+        assert np.all(np.delete(laws, 4) == 0.01)
+        assert read < 0.025
+    # Far from the posture the old laws stay (the fit's weights vanish there).
+    assert laws[9] == pytest.approx(0.01, abs=2e-3)
+
+
+def test_dsm_learns_with_the_winners_unless_told_and_with_winner_laws_the_paper_way():
+    assert DSMConfig().learn_interpolated is False
+    with pytest.raises(ValueError, match='learn_interpolated'):
+        DSMConfig(learn_interpolated=True, interpolation='local_linear', lms_schedule='count')
+    # With the winners read, learning the laws as read is the paper's learning.
+    rng = np.random.default_rng(3)
+    arm = KatanaArm()
+    models = [DynamicSensoryMotor(arm.space, DSMConfig(vigilance=0.003, learn_interpolated=f))
+              for f in (False, True)]
+    babbler = RandomBabbling(arm.space, rng)
+    theta = arm.mid_posture()
+    for _ in range(500):
+        command = babbler.command(theta)
+        for model in models:
+            model.learn(theta, command, arm.forward(theta))
+        theta = arm.step(theta, command)
+    for i in range(arm.n_joints):
+        np.testing.assert_array_equal(models[0].laws(i), models[1].laws(i))
+
+
 def test_dsm_neighbour_lists_stay_the_exact_nearest_while_it_recruits():
     arm = KatanaArm()
     model = DynamicSensoryMotor(arm.space, DSMConfig(vigilance=0.003,

@@ -71,6 +71,15 @@ class DSMConfig:
     :param bandwidth: width of its gaussian weights, in units of the distance to the
         farthest of those neighbours.
     :param ridge: ridge penalty on the fit's slopes (normalised joint units).
+    :param learn_interpolated: an extension (off by default): the SLE predicts,
+        recruits and learns with the laws as ``interpolation`` reads them, not with the
+        winners. With ``winner`` interpolation that is the paper's learning; with
+        ``local_linear`` (which needs ``lms_schedule=constant``) the open-loop
+        prediction is the fit's, a new law starts from the fit's laws at the posture,
+        and the LMS step moves every neighbour of the fit by its weight in it, a
+        normalised LMS step of the fit (the fitted law moves by ``lms_rate`` times the
+        error, as a winner's does). Old laws near the paths the arm takes are then
+        corrected, not only outvoted, when the body changes (a tool).
     """
 
     vigilance: float = 0.1
@@ -84,6 +93,7 @@ class DSMConfig:
     neighbours: int = 24
     bandwidth: float = 1.5
     ridge: float = 0.01
+    learn_interpolated: bool = False
 
     def __post_init__(self):
         check_range('vigilance', self.vigilance, 0.0, 1.0, low_open=True)
@@ -97,6 +107,17 @@ class DSMConfig:
         check('neighbours', isinstance(self.neighbours, int), 'must be an integer')
         check_range('bandwidth', self.bandwidth, 0.0, 100.0, low_open=True)
         check_range('ridge', self.ridge, 0.0, 1e6)
+        check('learn_interpolated', isinstance(self.learn_interpolated, bool),
+              'must be a boolean')
+        check('learn_interpolated', not (self.learn_interpolated and self.fits_laws and
+                                         self.lms_schedule != 'constant'),
+              'a normalised LMS step of the fit has no per-law schedule: needs '
+              'lms_schedule=constant with interpolation=local_linear')
+
+    @property
+    def fits_laws(self):
+        """Whether the SLE learns through the local-linear fit (``learn_interpolated``)."""
+        return self.learn_interpolated and self.interpolation == 'local_linear'
 
 
 @functools.lru_cache(maxsize=16)
@@ -137,6 +158,27 @@ def local_linear_laws(prototypes, laws, distances, query, bandwidth, ridge):
     normal = weighted @ design + _ridge_penalty(n, ridge)
     fit = np.linalg.solve(normal, weighted @ np.where(valid[..., None], laws, 0.0))
     return np.where(valid.any(axis=1)[:, None], fit[:, 0, :], 0.0)
+
+
+def local_linear_weights(prototypes, distances, query, bandwidth, ridge):
+    """
+    Return the weights ``h`` of :func:`local_linear_laws`, whose result is ``h @ laws``.
+
+    The fit is linear in the laws: each neighbour's law enters the law at the query
+    with one weight, the gradient that ``learn_interpolated``'s LMS step follows. Same
+    arguments as :func:`local_linear_laws` but the laws; ``(b, k)``, 0 for padding.
+    """
+    b, k, n = prototypes.shape
+    valid = ~np.isnan(distances)
+    d = np.where(valid, distances, 0.0)
+    width = np.maximum(d.max(axis=1, keepdims=True), 1e-9) * bandwidth
+    w = np.where(valid, np.exp(-(d / width) ** 2), 0.0)
+    design = np.empty((b, k, n + 1))
+    design[:, :, 0] = 1.0
+    np.subtract(prototypes, query[:, None, :], out=design[:, :, 1:])
+    weighted = np.swapaxes(design, 1, 2) * w[:, None, :]  # (b, n + 1, k)
+    normal = weighted @ design + _ridge_penalty(n, ridge)
+    return np.linalg.solve(normal, weighted)[:, 0, :]
 
 
 class DynamicSensoryMotor(Model):
@@ -299,7 +341,14 @@ class DynamicSensoryMotor(Model):
         p_theta, p_command, p_x = self._prev
         self._prev = (theta_n, command.copy(), x_n)
         moved = np.flatnonzero(p_command)
-        laws, ks = self._winner_laws(p_theta)
+        fits = None
+        if self.config.fits_laws:
+            fits = self._fits(p_theta, moved)
+            laws = np.zeros((self.space.n_joints, self.space.n_sensors))
+            for i, index, h in fits:
+                laws[i] = h @ self._laws[i].array[index]
+        else:
+            laws, ks = self._winner_laws(p_theta)
         x_dot_pred = laws.T @ p_command  # eq. 16
         x_dot = x_n - p_x
         start = self._x_pred if self.config.prediction == 'open_loop' else p_x
@@ -308,6 +357,13 @@ class DynamicSensoryMotor(Model):
             if moved.size:
                 self._recruit(p_theta, p_command, moved, laws, x_dot)
             self._x_pred = x_n.copy()
+        elif self.config.fits_laws:
+            error = x_dot - x_dot_pred
+            for i, index, h in fits:
+                # Normalised: the fitted law moves by lms_rate * command_i * error, as
+                # a winner does.
+                step = self.config.lms_rate * p_command[i] / max(float(h @ h), 1e-12)
+                self._laws[i].array[index] += step * np.outer(h, error)
         elif moved.size and (self.config.lms_rate > 0.0 or self.config.lms_schedule == 'count'):
             error = x_dot - x_dot_pred
             rate = self.config.lms_rate
@@ -318,6 +374,18 @@ class DynamicSensoryMotor(Model):
                         counts[ks[i]] += 1.0
                         rate = max(self.config.lms_rate, 1.0 / counts[ks[i], 0])
                     self._laws[i].array[ks[i]] += rate * error * p_command[i]
+
+    def _fits(self, theta_n, moved):
+        """Return ``(i, index, h)``: each moved layer's fit at ``theta_n`` (non-empty ones)."""
+        fits = []
+        for i in moved:
+            index, d = self._neighbours(i, theta_n)
+            if len(index):
+                h = local_linear_weights(self.layers[i].prototypes[index][None], d[None],
+                                         theta_n[None], self.config.bandwidth,
+                                         self.config.ridge)[0]
+                fits.append((i, index, h))
+        return fits
 
     def _recruit(self, theta_n, command, moved, laws, x_dot):
         # The new neurons start from the previous winners' laws, then one normalised
