@@ -11,6 +11,7 @@
       magnitude: adaptive         # the fraction of a step that lands nearest
       respect_limits: true        # never push a joint that sits at its limit
       interpolation: local_linear # laws fitted over the nearest prototypes
+      learn_interpolated: true    # ...and learned through that fit, not the winners
     babble:                       # DSM's own exploration: see /babbling below
       mode: goal
       goal_models: ['DSM']

@@ -39,6 +39,7 @@ MEANS = {
     'adaptive step': ('dsm.magnitude', 'as.magnitude'),
     'joint limits known': ('dsm.respect_limits',),
     'local-linear laws': ('dsm.interpolation',),
+    'learning the fitted laws': ('dsm.learn_interpolated',),
     'goal babbling from home': ('babble.mode', 'babble.goal_models', 'babble.goal_home',
                                 'babble.goal_every', 'babble.goal_noise',
                                 'babble.goal_tolerance_m'),
