@@ -128,6 +128,27 @@ def _ridge_penalty(n, ridge):
     return penalty
 
 
+def _normal_equations(prototypes, distances, query, bandwidth, ridge):
+    """
+    Return ``(valid, weighted, normal)`` of the local-linear fit (see below).
+
+    ``weighted`` is the design ``[1, p - query]`` transposed and weighted, ``(b, n + 1,
+    k)``; ``normal`` the ridged normal matrix, ``(b, n + 1, n + 1)``; ``valid`` where a
+    neighbour is not padding.
+    """
+    b, k, n = prototypes.shape
+    valid = ~np.isnan(distances)
+    d = np.where(valid, distances, 0.0)
+    width = np.maximum(d.max(axis=1, keepdims=True), 1e-9) * bandwidth
+    w = np.where(valid, np.exp(-(d / width) ** 2), 0.0)
+    # [1, p - query] per neighbour, filled in place (as np.concatenate would, cheaper).
+    design = np.empty((b, k, n + 1))
+    design[:, :, 0] = 1.0
+    np.subtract(prototypes, query[:, None, :], out=design[:, :, 1:])
+    weighted = np.swapaxes(design, 1, 2) * w[:, None, :]  # (b, n + 1, k)
+    return valid, weighted, weighted @ design + _ridge_penalty(n, ridge)
+
+
 def local_linear_laws(prototypes, laws, distances, query, bandwidth, ridge):
     """
     Fit each layer's laws around a posture and read the fit there (``local_linear``).
@@ -145,17 +166,8 @@ def local_linear_laws(prototypes, laws, distances, query, bandwidth, ridge):
     :param ridge: penalty on the slopes.
     :return: laws at the query, ``(b, m)``.
     """
-    b, k, n = prototypes.shape
-    valid = ~np.isnan(distances)
-    d = np.where(valid, distances, 0.0)
-    width = np.maximum(d.max(axis=1, keepdims=True), 1e-9) * bandwidth
-    w = np.where(valid, np.exp(-(d / width) ** 2), 0.0)
-    # [1, p - query] per neighbour, filled in place (as np.concatenate would, cheaper).
-    design = np.empty((b, k, n + 1))
-    design[:, :, 0] = 1.0
-    np.subtract(prototypes, query[:, None, :], out=design[:, :, 1:])
-    weighted = np.swapaxes(design, 1, 2) * w[:, None, :]  # (b, n + 1, k)
-    normal = weighted @ design + _ridge_penalty(n, ridge)
+    valid, weighted, normal = _normal_equations(prototypes, distances, query, bandwidth,
+                                                ridge)
     fit = np.linalg.solve(normal, weighted @ np.where(valid[..., None], laws, 0.0))
     return np.where(valid.any(axis=1)[:, None], fit[:, 0, :], 0.0)
 
@@ -168,16 +180,7 @@ def local_linear_weights(prototypes, distances, query, bandwidth, ridge):
     with one weight, the gradient that ``learn_interpolated``'s LMS step follows. Same
     arguments as :func:`local_linear_laws` but the laws; ``(b, k)``, 0 for padding.
     """
-    b, k, n = prototypes.shape
-    valid = ~np.isnan(distances)
-    d = np.where(valid, distances, 0.0)
-    width = np.maximum(d.max(axis=1, keepdims=True), 1e-9) * bandwidth
-    w = np.where(valid, np.exp(-(d / width) ** 2), 0.0)
-    design = np.empty((b, k, n + 1))
-    design[:, :, 0] = 1.0
-    np.subtract(prototypes, query[:, None, :], out=design[:, :, 1:])
-    weighted = np.swapaxes(design, 1, 2) * w[:, None, :]  # (b, n + 1, k)
-    normal = weighted @ design + _ridge_penalty(n, ridge)
+    _, weighted, normal = _normal_equations(prototypes, distances, query, bandwidth, ridge)
     return np.linalg.solve(normal, weighted)[:, 0, :]
 
 
