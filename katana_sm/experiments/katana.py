@@ -178,16 +178,18 @@ class _Ticker:
             self.pending = 0
 
 
+def _units(config):
+    """Progress units of one model's evaluation of one group."""
+    ev = config.eval
+    return ev.iterations if ev.protocol == 'continuous' else ev.static_steps
+
+
 def work_units(config):
     """Return the progress units of one seed (babbling steps + evaluation steps)."""
     n_evals = ((config.steps - config.eval.from_step) // config.eval.every + 1
                + (1 if config.has_tool else 0))
     groups = 2 if config.has_tool else 1
-    if config.eval.protocol == 'continuous':
-        per_group = config.eval.iterations
-    else:
-        per_group = config.eval.static_steps
-    return config.steps + n_evals + len(MODELS) * groups * per_group
+    return config.steps + n_evals + len(MODELS) * groups * _units(config)
 
 
 def _tile(task, copies):
@@ -196,14 +198,16 @@ def _tile(task, copies):
                       task.start_posture, task.max_steps)
 
 
-def _rl_generators(seed, snapshots):
+def _rl_generators(seed, keys):
     """One generator per evaluation, from the seed, the step and the body alone."""
-    return [np.random.default_rng([seed, 7, s['step'], int(s['tool'])]) for s in snapshots]
+    return [np.random.default_rng([seed, 7, step, int(tool)]) for step, tool in keys]
 
 
 #: The order in which a group's models go to a pool: the costliest first (DSM's batched
 #: local fits take about two thirds of an evaluation), so the others fill in beside it.
 POOL_ORDER = ('DSM', 'AS', 'NN', 'RL', 'oracle')
+#: The batched policies of the models that learn, over their snapshots.
+_BATCHES = {'AS': ASBatch, 'DSM': DSMBatch, 'NN': NNBatch}
 
 
 def _evaluate_model(config, body, task, name, models, keys, seed):
@@ -218,26 +222,23 @@ def _evaluate_model(config, body, task, name, models, keys, seed):
     """
     ev = config.eval
     n = len(keys)
-    snapshots = [{'step': step, 'tool': tool} for step, tool in keys]
-    if ev.protocol == 'continuous':
-        if name == 'oracle':  # it learns nothing: the same at every snapshot
-            oracle = Oracle(body, config.oracle.resolve(config.dsm))
-            return np.repeat(run_continuous_batch(OracleBatch(oracle, 1), body, task,
-                                                  ev.measure), n, axis=0)
-        policy = {'AS': ASBatch, 'DSM': DSMBatch, 'NN': NNBatch}.get(name)
-        policy = (RLBatch(body.space, config.rl, _rl_generators(seed, snapshots))
-                  if name == 'RL' else policy(models))
-        return run_continuous_batch(policy, body, task, ev.measure)
-    k = task.n_targets
-    if name == 'oracle':
+    static = ev.protocol == 'static'
+    if name == 'oracle':  # it learns nothing: one run serves every snapshot
         oracle = Oracle(body, config.oracle.resolve(config.dsm))
-        return np.tile(run_static_batch(OracleBatch(oracle, k), body, task), (n, 1))
-    arms = np.repeat(np.arange(n), k)
+        if static:
+            errors = run_static_batch(OracleBatch(oracle, task.n_targets), body, task)
+            return np.tile(errors, (n, 1))
+        errors = run_continuous_batch(OracleBatch(oracle, 1), body, task, ev.measure)
+        return np.repeat(errors, n, axis=0)
+    # A static task's arms: one block of targets per snapshot.
+    arms = np.repeat(np.arange(n), task.n_targets) if static else None
     if name == 'RL':
-        policy = RLBatch(body.space, config.rl, _rl_generators(seed, snapshots), arms)
+        policy = RLBatch(body.space, config.rl, _rl_generators(seed, keys), arms)
     else:
-        policy = {'AS': ASBatch, 'DSM': DSMBatch, 'NN': NNBatch}[name](models, arms)
-    return run_static_batch(policy, body, _tile(task, n)).reshape(n, k)
+        policy = _BATCHES[name](models, arms)
+    if static:
+        return run_static_batch(policy, body, _tile(task, n)).reshape(n, task.n_targets)
+    return run_continuous_batch(policy, body, task, ev.measure)
 
 
 def _group_jobs(config, body, tasks, snapshots, seed):
@@ -251,10 +252,9 @@ def _group_jobs(config, body, tasks, snapshots, seed):
             for name in POOL_ORDER}
 
 
-def _units(config):
-    """Progress units of one model's evaluation of one group."""
-    ev = config.eval
-    return ev.iterations if ev.protocol == 'continuous' else ev.static_steps
+def _seed_sequences(seed):
+    """Return a run's seeds: the shared random babbling's, the continuous and static tasks'."""
+    return np.random.SeedSequence(seed).spawn(3)
 
 
 def _streams(config):
@@ -295,7 +295,7 @@ def _babble_stream(config, seed, key, names, tick=None, at_tool=None):
             'NN': lambda: NearestInverse(arm.space)}
     learners = {name: make[name]() for name in names}
     if key == 'shared':
-        rng_babble = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[0])
+        rng_babble = np.random.default_rng(_seed_sequences(seed)[0])
         explorer = RandomBabbling(arm.space, rng_babble, config.babble)
     else:
         explorer = GoalBabbling(arm, exploration_generator(seed, key), config.babble,
@@ -341,11 +341,10 @@ def _babble_stream(config, seed, key, names, tick=None, at_tool=None):
                                       if 'DSM' in learners else None)}
 
 
-def _merge(parts):
-    """Join the snapshots of several streams, taken at the same steps, into one list."""
-    return {tool: [{key: value for snap in group for key, value in snap.items()}
-                   for group in zip(*(part['snapshots'][tool] for part in parts))]
-            for tool in (False, True)}
+def _join(streams):
+    """Join lists of snapshots of several streams, taken at the same steps, into one."""
+    return [{key: value for snap in group for key, value in snap.items()}
+            for group in zip(*streams)]
 
 
 def run_seed(config, seed_index=0, progress=None, pool=None):
@@ -368,8 +367,7 @@ def run_seed(config, seed_index=0, progress=None, pool=None):
     started = time.perf_counter()
     tick = _Ticker(progress)
     seed = config.seed + seed_index
-    streams = np.random.SeedSequence(seed).spawn(3)
-    rng_task, rng_static = (np.random.default_rng(s) for s in streams[1:])
+    rng_task, rng_static = (np.random.default_rng(s) for s in _seed_sequences(seed)[1:])
     arm = config.arm.body(config.tool.length)
     tool_arm = arm.with_tool(config.tool.length)
     tasks = build_tasks(config, arm, tool_arm, rng_task, rng_static)
@@ -379,14 +377,24 @@ def run_seed(config, seed_index=0, progress=None, pool=None):
     main = next(key for key, names in feeds.items() if 'DSM' in names)
     others = {key: pool.submit(_babble_stream, config, seed, key, names)
               for key, names in feeds.items() if key != main} if pool is not None else {}
-    jobs = {}  # tool -> {model: future}
+    jobs, errors = {}, {}  # tool -> {model: future}, tool -> {model: errors}
+
+    def evaluate(tool, group):
+        """Evaluate a group here, or send its models to the pool."""
+        args = _group_jobs(config, tool_arm if tool else arm, tasks, group, seed)
+        if pool is not None:
+            jobs[tool] = {name: pool.submit(_evaluate_model, *a) for name, a in args.items()}
+            return
+        errors[tool] = {}
+        for name in MODELS:
+            errors[tool][name] = _evaluate_model(*args[name])
+            tick(_units(config))
 
     def at_tool(before):
+        # With a pool, the group before the tool is evaluated while the babbling goes on.
         if pool is not None:
-            group = _merge([{'snapshots': {False: before, True: []}}]
-                           + [f.result() for f in others.values()])[False]
-            jobs[False] = {name: pool.submit(_evaluate_model, *args) for name, args in
-                           _group_jobs(config, arm, tasks, group, seed).items()}
+            evaluate(False, _join([before] + [f.result()['snapshots'][False]
+                                              for f in others.values()]))
 
     parts = {main: _babble_stream(config, seed, main, feeds[main], tick, at_tool)}
     for key, names in feeds.items():
@@ -394,21 +402,11 @@ def run_seed(config, seed_index=0, progress=None, pool=None):
             parts[key] = (others[key].result() if key in others
                           else _babble_stream(config, seed, key, names))
     babble_time = time.perf_counter() - started
-    snapshots = _merge(list(parts.values()))
-    errors = {}
+    snapshots = {tool: _join([part['snapshots'][tool] for part in parts.values()])
+                 for tool in (False, True)}
     for tool in (False, True):
-        group = snapshots[tool]
-        if not group or tool in jobs:
-            continue
-        body = tool_arm if tool else arm
-        args = _group_jobs(config, body, tasks, group, seed)
-        if pool is not None:
-            jobs[tool] = {name: pool.submit(_evaluate_model, *a) for name, a in args.items()}
-            continue
-        errors[tool] = {}
-        for name in MODELS:
-            errors[tool][name] = _evaluate_model(*args[name])
-            tick(_units(config))
+        if snapshots[tool] and tool not in jobs:
+            evaluate(tool, snapshots[tool])
     for tool, futures in sorted(jobs.items()):
         errors[tool] = {}
         for name in MODELS:
