@@ -351,6 +351,36 @@ def test_dsm_learns_with_the_winners_a_full_search_finds_though_acting_searched_
     assert model._winner_laws(theta_n)[1][0] == len(layer) - 1
 
 
+def test_dsm_fits_its_layers_in_one_batch_as_one_by_one():
+    # learn_interpolated fits every moved layer: batched where the layers have as many
+    # neighbours, one by one otherwise; the weights must be those of each layer alone.
+    from katana_sm.core.dsm import local_linear_weights
+    arm = KatanaArm()
+    config = DSMConfig(vigilance=0.003, interpolation='local_linear', learn_interpolated=True)
+    model = DynamicSensoryMotor(arm.space, config)
+    babbler = RandomBabbling(arm.space, np.random.default_rng(5))
+    theta, checked, mixed = arm.mid_posture(), 0, 0
+    for step in range(1500):
+        command = babbler.command(theta)
+        model.learn(theta, command, arm.forward(theta))
+        theta = arm.step(theta, command)
+        if step % 25:
+            continue
+        theta_n = arm.space.normalise_joints(theta)
+        fits = model._fits(theta_n, np.arange(arm.n_joints))
+        mixed += len({len(index) for _, index, _ in fits}) > 1
+        for i, index, h in fits:
+            index_alone, d = model._neighbours(i, theta_n)
+            alone = local_linear_weights(model.layers[i].prototypes[index_alone][None],
+                                         d[None], theta_n[None], config.bandwidth,
+                                         config.ridge)[0]
+            assert index.tolist() == index_alone.tolist()
+            np.testing.assert_array_equal(h, alone)
+            checked += 1
+        assert [f[0] for f in fits] == sorted(f[0] for f in fits)
+    assert checked > 100 and mixed > 0
+
+
 def test_nearest_inverse_remembers_every_sample_and_goes_to_the_nearest_posture(linear_body):
     model = NearestInverse(linear_body.space)
     for theta in ([0.1, 0.2], [-0.4, 0.3], [0.3, -0.3]):

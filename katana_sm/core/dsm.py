@@ -420,19 +420,29 @@ class DynamicSensoryMotor(Model):
 
     def _fits(self, theta_n, moved):
         """Return ``(i, index, h)``: each moved layer's fit at ``theta_n`` (non-empty ones)."""
+        found = [(i,) + self._neighbours(i, theta_n) for i in moved]
+        found = [(i, index, d) for i, index, d in found if len(index)]
+        if not found:
+            return []
+        # The layers' fits in one batch where they have as many neighbours (the rule once
+        # a layer holds ``neighbours`` prototypes), else one by one.
+        groups = {}
+        for f in found:
+            groups.setdefault(len(f[1]), []).append(f)
         fits = []
-        for i in moved:
-            index, d = self._neighbours(i, theta_n)
-            if len(index):
-                h = local_linear_weights(self.layers[i].prototypes[index][None], d[None],
-                                         theta_n[None], self.config.bandwidth,
-                                         self.config.ridge)[0]
-                fits.append((i, index, h))
-        return fits
+        for group in groups.values():
+            h = local_linear_weights(
+                np.stack([self.layers[i].prototypes[index] for i, index, _ in group]),
+                np.stack([d for _, _, d in group]),
+                np.broadcast_to(theta_n, (len(group), len(theta_n))),
+                self.config.bandwidth, self.config.ridge)
+            fits += [(i, index, hi) for (i, index, _), hi in zip(group, h)]
+        return sorted(fits, key=lambda f: f[0])
 
     def _recruit(self, theta_n, command, moved, laws, x_dot):
-        # The new neurons start from the previous winners' laws, then one normalised
-        # LMS step with rate 1 makes their summed prediction equal the observed x_dot.
+        # The new neurons start from the laws that predicted (the winners', or the fit's
+        # under learn_interpolated), then one normalised LMS step with rate 1 makes
+        # their summed prediction equal the observed x_dot.
         new = laws[moved].copy()
         gains = command[moved]
         residual = x_dot - new.T @ gains
