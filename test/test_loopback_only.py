@@ -21,7 +21,9 @@ on a network has. ``tcpdump`` on that end counts the UDP packets while the demo 
 (a shortened protocol) runs on the default middleware, then while a graph of 12
 participants holds a roll call: there must be none, and the roll call must be
 complete. A packet sent there on purpose afterwards must be counted, so a capture
-that sees nothing cannot pass for one that saw no traffic. Both ends of the veth pair
+that sees nothing cannot pass for one that saw no traffic. A roll call in which a
+participant hit Fast DDS's deadlock at participant deletion (after it had heard all)
+is held once more in a namespace of its own, and must then end whole. Both ends of the veth pair
 are in the namespace: nothing sent there can reach another machine either way.
 """
 
@@ -31,6 +33,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import warnings
 
 from katana_sm.ros import dds_config
 import pytest
@@ -79,6 +82,72 @@ def _count(name):
     """)
 
 
+def _roll_call(python, attempt):
+    """Shell lines: the roll call's participants, files ``roll<attempt>_<i>.*``."""
+    # Each process has a deadline of its own (``timeout``, whose status 124 the tests
+    # report by name), so one that never exits fails its test instead of hanging them.
+    # ``set +e`` in each subshell: the script's ``set -e`` would otherwise end it at a
+    # failing participant before its status is written, and hide which one failed.
+    return 'pids=""\n' + ''.join(
+        f'(set +e; timeout -k 5 {ROLL_DEADLINE_S} {python} {ROLL_CALL} p{i} {PARTICIPANTS} '
+        f'60 > roll{attempt}_{i}.json 2> roll{attempt}_{i}.err; echo $? > roll{attempt}_{i}.rc)'
+        f' & pids="$pids $!"\n'
+        for i in range(PARTICIPANTS)) + 'wait $pids || true'
+
+
+def _control_packet(python):
+    return (f'{python} -c "import socket; s = socket.socket(socket.AF_INET, '
+            "socket.SOCK_DGRAM); s.sendto(b'x', ('239.255.0.1', 7400))\"")
+
+
+def _in_namespace(work, lines, env):
+    """Run ``lines`` in a new network namespace: loopback and a veth pair for a LAN."""
+    script = '\n'.join([
+        'set -e',
+        'ip link set lo up',
+        'ip link add lan0 type veth peer name lan1',
+        'ip addr add 10.200.0.1/24 dev lan0',
+        'ip link set lan0 up', 'ip link set lan1 up',
+        'ip route add 224.0.0.0/4 dev lan0',
+    ] + lines)
+    return subprocess.run(['unshare', '-n', 'sh', '-c', script], cwd=work, env=env,
+                          capture_output=True, text=True, timeout=540)
+
+
+def _counts(work):
+    counts = {}
+    if (work / 'counts.txt').exists():
+        for line in (work / 'counts.txt').read_text().splitlines():
+            key, _, value = line.partition(' ')
+            counts[key] = value
+    return counts
+
+
+def roll_statuses(work, attempt):
+    return {f'p{i}': (work / f'roll{attempt}_{i}.rc').read_text().strip()
+            for i in range(PARTICIPANTS)}
+
+
+def stuck_deleting_the_participant(work, attempt):
+    """
+    The participants that hit Fast DDS's deadlock at participant deletion, by name.
+
+    Fast DDS 2.14.5 (the Jazzy wheels') can deadlock deleting a participant while one
+    of its discovery callbacks runs, common when a whole graph leaves at once: the
+    process has done its work, then sits in rclpy's ``destroy_node`` until our teardown
+    deadline ends it with status 1 and every stack (README: "Known problems"). Such a
+    participant must still have heard the whole roll call.
+    """
+    stuck = []
+    for name, status in roll_statuses(work, attempt).items():
+        err = (work / f'roll{attempt}_{name[1:]}.err').read_text()
+        main_thread = err.strip().split('\n\n')[-1]  # faulthandler prints it last
+        if (status == '1' and 'Timeout (' in err and 'rclpy/node.py' in main_thread and
+                'in destroy_node' in main_thread):
+            stuck.append(name)
+    return stuck
+
+
 @pytest.fixture(scope='module')
 def namespace_run(tmp_path_factory):
     """Run the demo graph, the roll call and the control packet in a private namespace."""
@@ -88,48 +157,32 @@ def namespace_run(tmp_path_factory):
     work = tmp_path_factory.mktemp('netns')
     (work / 'short.yaml').write_text(SHORT_DEMO)
     python = sys.executable
-    # Each process has a deadline of its own (``timeout``, whose status 124 the tests
-    # report by name), so one that never exits fails its test instead of hanging them.
-    roll_call = 'pids=""\n' + ''.join(
-        f'(timeout -k 5 {ROLL_DEADLINE_S} {python} {ROLL_CALL} p{i} {PARTICIPANTS} 60 '
-        f'> roll{i}.json; echo $? > roll{i}.rc) & pids="$pids $!"\n'
-        for i in range(PARTICIPANTS))
-    script = '\n'.join([
-        'set -e',
-        'ip link set lo up',
-        'ip link add lan0 type veth peer name lan1',
-        'ip addr add 10.200.0.1/24 dev lan0',
-        'ip link set lan0 up', 'ip link set lan1 up',
-        'ip route add 224.0.0.0/4 dev lan0',
-        _capture('demo'),
-        f'timeout -k 10 {DEMO_DEADLINE_S} {python} -m katana_sm.cli launch demo '
-        '--params short.yaml --out graph > demo.log 2>&1 || echo "demo_exit $?" >> counts.txt',
-        _count('demo'),
-        _capture('roll'),
-        roll_call, 'wait $pids || true',
-        _count('roll'),
-        _capture('control'),
-        f'{python} -c "import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); '
-        "s.sendto(b'x', ('239.255.0.1', 7400))\"",
-        _count('control'),
-    ])
     # The user's environment, without anything that would keep DDS on loopback for us:
     # the project must do that itself.
     ours = {dds_config.RANGE_ENV, *dds_config.loopback_variables()}
     env = {k: v for k, v in os.environ.items() if k not in ours}
     env.update(PYTHONPATH=ROOT, ROS_DOMAIN_ID='0', PYTHONUNBUFFERED='1')
-    result = subprocess.run(['unshare', '-n', 'sh', '-c', script], cwd=work, env=env,
-                            capture_output=True, text=True, timeout=540)
-    counts = {}
-    if (work / 'counts.txt').exists():
-        for line in (work / 'counts.txt').read_text().splitlines():
-            key, _, value = line.partition(' ')
-            counts[key] = value
-    return work, result, counts
+    result = _in_namespace(work, [
+        _capture('demo'),
+        f'timeout -k 10 {DEMO_DEADLINE_S} {python} -m katana_sm.cli launch demo '
+        '--params short.yaml --out graph > demo.log 2>&1 || echo "demo_exit $?" >> counts.txt',
+        _count('demo'),
+        _capture('roll0'), _roll_call(python, 0), _count('roll0'),
+        _capture('control'), _control_packet(python), _count('control'),
+    ], env)
+    attempt = 0
+    if stuck_deleting_the_participant(work, 0):
+        # Once more, in a namespace of its own (its own capture and control packet):
+        # the roll call must then come out whole. The first attempt's stacks are kept.
+        attempt = 1
+        _in_namespace(work, [_capture('roll1'), _roll_call(python, 1), _count('roll1'),
+                             _capture('control1'), _control_packet(python),
+                             _count('control1')], env)
+    return work, result, _counts(work), attempt
 
 
 def test_the_demo_graph_sends_no_packet_off_loopback(namespace_run):
-    work, result, counts = namespace_run
+    work, result, counts, _ = namespace_run
     assert result.returncode == 0, result.stderr
     log = (work / 'demo.log').read_text()
     assert 'demo_exit' not in counts, \
@@ -140,17 +193,27 @@ def test_the_demo_graph_sends_no_packet_off_loopback(namespace_run):
 
 
 def test_twelve_participants_discover_each_other_without_a_packet_off_loopback(namespace_run):
-    work, result, counts = namespace_run
-    assert counts.get('roll') == '0', (work / 'roll.txt').read_text()[:2000]
+    work, result, counts, attempt = namespace_run
     names = {f'p{i}' for i in range(PARTICIPANTS)}
-    statuses = {f'p{i}': (work / f'roll{i}.rc').read_text().strip()
-                for i in range(PARTICIPANTS)}
-    assert set(statuses.values()) == {'0'}, f'exit statuses (124: past its deadline): {statuses}'
-    for i in range(PARTICIPANTS):
-        report = json.loads((work / f'roll{i}.json').read_text())
-        assert set(report['heard']) == names, report
+    for a in range(attempt + 1):
+        # Every attempt: no packet off loopback, and every participant heard all.
+        assert counts.get(f'roll{a}') == '0', (work / f'roll{a}.txt').read_text()[:2000]
+        for i in range(PARTICIPANTS):
+            report = json.loads((work / f'roll{a}_{i}.json').read_text())
+            assert set(report['heard']) == names, report
+    if attempt:
+        stuck = stuck_deleting_the_participant(work, 0)
+        warnings.warn(f'roll call run twice: {", ".join(stuck)} stuck deleting the Fast '
+                      f'DDS participant the first time (README: Known problems)')
+        assert int(counts.get('control1', '0')) >= 1, 'the second capture saw nothing'
+    statuses = roll_statuses(work, attempt)
+    failed = {name: status for name, status in statuses.items() if status != '0'}
+    errors = ''.join(f'--- {name} (exit {status}) stderr:\n'
+                     f'{(work / f"roll{attempt}_{name[1:]}.err").read_text()[-4000:]}\n'
+                     for name, status in failed.items())
+    assert not failed, f'exit statuses (124: past its deadline): {statuses}\n{errors}'
 
 
 def test_the_capture_counts_a_packet_sent_to_the_lan_on_purpose(namespace_run):
-    work, result, counts = namespace_run
+    work, result, counts, _ = namespace_run
     assert int(counts.get('control', '0')) >= 1, result.stderr
