@@ -61,6 +61,8 @@ def test_a_bad_parameter_is_rejected_naming_it(values, key):
 def test_direct_construction_validates_too():
     with pytest.raises(ConfigError, match='lms_rate'):
         DSMConfig(lms_rate=2.0)
+    with pytest.raises(ConfigError, match='support_radius'):
+        DSMConfig(support_radius=-0.1)
 
 
 def test_assignments_need_an_equals_sign():

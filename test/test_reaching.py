@@ -16,7 +16,7 @@
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
 from katana_sm.core.babbling import RandomBabbling
-from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
+from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor, nearest_l1, support_tree
 from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, KatanaArm, SHOULDER_M
 from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
 from katana_sm.core.nearest_inverse import NearestInverse
@@ -124,7 +124,10 @@ def same(a, b):
 @pytest.mark.parametrize('dsm_config', [
     {}, {'select': 'exhaustive'}, {'respect_limits': True},
     {'interpolation': 'local_linear', 'select': 'exhaustive', 'magnitude': 'adaptive'},
-    {'interpolation': 'local_linear', 'neighbours': 5, 'bandwidth': 0.7}])
+    {'interpolation': 'local_linear', 'neighbours': 5, 'bandwidth': 0.7},
+    {'support_radius': 0.03}, {'select': 'exhaustive', 'support_radius': 0.03},
+    {'interpolation': 'local_linear', 'select': 'exhaustive', 'magnitude': 'adaptive',
+     'respect_limits': True, 'support_radius': 0.03}])
 def test_batched_runs_give_exactly_the_models_own_errors(arm, learned, short_task, dsm_config):
     as_model, dsm = learned[-1]
     dsm = DynamicSensoryMotor.from_state_dict(dsm.state_dict())
@@ -133,6 +136,29 @@ def test_batched_runs_give_exactly_the_models_own_errors(arm, learned, short_tas
         own = run_continuous(model, arm, short_task)
         batched = run_continuous_batch(policy, arm, short_task)[0]
         same(own, batched)
+
+
+@pytest.mark.parametrize('select', ['jointwise', 'exhaustive'])
+def test_a_dsm_with_a_support_radius_stays_within_it_and_one_without_leaves(
+        arm, learned, select):
+    dsm = learned[-1][1]
+    tree = support_tree(dsm.layers)
+    task = make_static_task(arm, np.random.default_rng(4), n_targets=12)
+    farthest = {}
+    for radius in (0.0, 0.05):
+        model = DynamicSensoryMotor.from_state_dict(dsm.state_dict())
+        model.config = DSMConfig(vigilance=0.005, select=select, support_radius=radius)
+        far = 0.0
+        for target in task.targets:
+            theta = arm.mid_posture()  # within the support: the babbling started there
+            for _ in range(150):
+                theta = arm.step(theta, model.act(theta, arm.forward(theta), target))
+                far = max(far, float(nearest_l1(tree, arm.space.normalise_joints(theta))))
+        farthest[radius] = far
+    assert farthest[0.0] > 0.2
+    # Jointwise, each joint's move is checked alone and the others' steps add to it.
+    slack = 0.0 if select == 'exhaustive' else float(np.sum(arm.space.step_normalised))
+    assert farthest[0.05] <= 0.05 + slack + 1e-9
 
 
 def test_batched_snapshots_each_act_as_their_own_model(arm, learned, short_task):

@@ -12,12 +12,14 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Action selection: the single-arm plain-Python path chooses as the batched one."""
+"""Action selection: the single-arm plain-Python path chooses as the batched one; support."""
 
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
 from katana_sm.core.katana import KatanaArm
-from katana_sm.core.selection import choose_commands, choose_one_jointwise
+from katana_sm.core.selection import (all_commands, both, choose_commands, choose_one_jointwise,
+                                      support_checker)
 import numpy as np
+import pytest
 
 
 def test_single_arm_choice_is_the_batched_choice_bit_for_bit():
@@ -52,3 +54,53 @@ def test_a_dsm_takes_the_same_decision_on_either_path():
         batched = choose_commands((laws * arm.space.sensor_scale)[None], x_hand[None],
                                   x_target[None])[0]
         assert model.act(theta, x_hand, x_target).tolist() == batched.tolist()
+
+
+def _band(points):
+    """A support that is the band |theta_0 - 0.5| <= 0.1 (its distance, L1 on joint 0)."""
+    return np.maximum(np.abs(np.asarray(points)[..., 0] - 0.5) - 0.1, 0.0)
+
+
+@pytest.mark.parametrize('select', ['exhaustive', 'jointwise'])
+def test_support_refuses_leaving_it_allows_coming_back_and_keeping_still(select):
+    step = np.array([0.05, 0.05])
+    theta = np.array([[0.58, 0.5],    # inside, a step of +0.05 on joint 0 leaves
+                      [0.75, 0.5]])   # outside: only the way back is open
+    allowed = support_checker(theta, step, select, _band, radius=0.01)
+    if select == 'exhaustive':
+        combos = all_commands(2)
+        ok = allowed(combos[None]).all(axis=2)
+        by_command = {tuple(c): ok[:, i].tolist() for i, c in enumerate(combos)}
+        assert by_command[(0.0, 0.0)] == [True, True]
+        assert by_command[(1.0, 0.0)] == [False, False]
+        assert by_command[(-1.0, 0.0)] == [True, True]
+        assert by_command[(0.0, 1.0)] == [True, False]   # outside, not nearer: refused
+        assert by_command[(1.0, 1.0)] == [False, False]
+    else:
+        ok = allowed(np.array([0.0, -1.0, 1.0])[None, None, :])  # (b, joint, candidate)
+        assert ok.shape == (2, 2, 3)
+        assert ok[:, 0].tolist() == [[True, True, False], [True, True, False]]
+        assert ok[:, 1].tolist() == [[True, True, True], [True, False, False]]
+
+
+def test_support_changes_the_choice_the_laws_alone_would_make():
+    # The laws say +1 on joint 0 brings the hand to the target; the support forbids it.
+    moves = np.array([[[1.0, 0.0], [0.0, 0.3]]])
+    x_hand, x_target = np.zeros((1, 2)), np.array([[1.0, 0.3]])
+    theta, step = np.array([[0.6, 0.5]]), np.array([0.05, 0.05])
+    free = choose_commands(moves, x_hand, x_target, 'exhaustive')
+    held = choose_commands(moves, x_hand, x_target, 'exhaustive',
+                           allowed=support_checker(theta, step, 'exhaustive', _band, 0.01))
+    assert free.tolist() == [[1.0, 1.0]]
+    assert held.tolist() == [[0.0, 1.0]]
+
+
+def test_both_passes_only_what_each_passes():
+    def first(c):
+        return c > 0
+
+    def second(c):
+        return c < 2
+    c = np.arange(4)
+    assert both(first, second)(c).tolist() == [False, True, False, False]
+    assert both(None, second) is second and both(first, None) is first

@@ -34,9 +34,11 @@ import functools
 from katana_sm.core.config import check, check_choice, check_range
 from katana_sm.core.model import Model
 from katana_sm.core.saw import k_smallest, l1_distances, nearest_k, Rows, SAW, winners_at
-from katana_sm.core.selection import (all_commands, choose_commands, choose_one_jointwise,
-                                      limit_checker, negative_distance)
+from katana_sm.core.selection import (all_commands, both, choose_commands,
+                                      choose_one_jointwise, limit_checker, negative_distance,
+                                      support_checker)
 import numpy as np
+from scipy.spatial import cKDTree
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,6 +82,13 @@ class DSMConfig:
         normalised LMS step of the fit (the fitted law moves by ``lms_rate`` times the
         error, as a winner's does). Old laws near the paths the arm takes are then
         corrected, not only outvoted, when the body changes (a tool).
+    :param support_radius: an extension (0, the paper's, is off): act only within the
+        laws' support. A command is a candidate if a whole step of it lands within this
+        distance (normalised L1, joint space) of a prototype of any layer, or nearer one
+        than the arm is now, or if it keeps still; beyond, the laws were never learned
+        and a fit only extrapolates (with ``jointwise`` selection each joint's move is
+        checked alone, so the others' steps may take the arm a little beyond). Goal
+        babbling, which acts with the model, is held to it too.
     """
 
     vigilance: float = 0.1
@@ -94,6 +103,7 @@ class DSMConfig:
     bandwidth: float = 1.5
     ridge: float = 0.01
     learn_interpolated: bool = False
+    support_radius: float = 0.0
 
     def __post_init__(self):
         check_range('vigilance', self.vigilance, 0.0, 1.0, low_open=True)
@@ -113,11 +123,26 @@ class DSMConfig:
                                          self.lms_schedule != 'constant'),
               'a normalised LMS step of the fit has no per-law schedule: needs '
               'lms_schedule=constant with interpolation=local_linear')
+        check_range('support_radius', self.support_radius, 0.0, 100.0)
 
     @property
     def fits_laws(self):
         """Whether the SLE learns through the local-linear fit (``learn_interpolated``)."""
         return self.learn_interpolated and self.interpolation == 'local_linear'
+
+
+def support_tree(layers):
+    """Return a k-d tree of every prototype of ``layers`` (None if there are none)."""
+    protos = [layer.prototypes for layer in layers if len(layer)]
+    return cKDTree(np.vstack(protos)) if protos else None
+
+
+def nearest_l1(tree, points):
+    """Return each point's normalised L1 distance to the nearest of ``tree`` (0 if None)."""
+    points = np.asarray(points, dtype=float)
+    if tree is None:
+        return np.zeros(points.shape[:-1])
+    return tree.query(points, p=1)[0]
 
 
 @functools.lru_cache(maxsize=16)
@@ -211,6 +236,8 @@ class DynamicSensoryMotor(Model):
         self._lists = [None] * n
         # The winners at the last three postures searched (see _remember_winners).
         self._seen = []
+        # (layer sizes, k-d tree of all prototypes) for support_radius, made on demand.
+        self._support = None
         self.reset()
 
     # -- introspection -------------------------------------------------------------
@@ -460,17 +487,37 @@ class DynamicSensoryMotor(Model):
         # eq. 21: the hand move each joint's command of +1 predicts here (world units)
         moves = self.laws_at(theta_n) * self.space.sensor_scale
         if (self.config.select == 'jointwise' and self.config.magnitude == 'fixed' and
-                not self.config.respect_limits and self.reward is negative_distance):
+                not self.config.respect_limits and not self.config.support_radius and
+                self.reward is negative_distance):
             return np.array(choose_one_jointwise(moves.tolist(), x_hand, x_target))
         moves = moves[None]
         allowed = None
         if self.config.respect_limits:
             allowed = limit_checker(theta_n[None], self.space.step_normalised,
                                     self.config.select)
+        distance = self.support_distance() if self.config.support_radius else None
+        if distance is not None:
+            allowed = both(allowed, support_checker(
+                theta_n[None], self.space.step_normalised, self.config.select, distance,
+                self.config.support_radius))
         # eq. 22-28: the command whose predicted hand maximises the reward's gain
         return choose_commands(moves, np.asarray(x_hand, dtype=float)[None],
                                np.asarray(x_target, dtype=float)[None], self.config.select,
                                self.reward, allowed, self.config.magnitude, self._combos)[0]
+
+    def support_distance(self):
+        """
+        Return ``distance(points)``: each point's distance to the nearest prototype.
+
+        Normalised L1 over the prototypes of every layer; None while there are none.
+        The search tree is made again only when a layer has grown.
+        """
+        sizes = tuple(len(layer) for layer in self.layers)
+        if not any(sizes):
+            return None
+        if self._support is None or self._support[0] != sizes:
+            self._support = (sizes, support_tree(self.layers))
+        return functools.partial(nearest_l1, self._support[1])
 
     # -- checkpoints ----------------------------------------------------------------
 
@@ -506,6 +553,7 @@ class DynamicSensoryMotor(Model):
             self._counts[i].load(counts[:, None])
             self._lists[i] = None
         self._seen = []
+        self._support = None
         if 'stream/theta' in state:
             self._prev = tuple(np.array(state[f'stream/{k}'], dtype=float)
                                for k in ('theta', 'command', 'x'))

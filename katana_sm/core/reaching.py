@@ -39,12 +39,13 @@ a k-d tree may break differently from a scan.
 from katana_sm.core.absolute import AbsoluteStrategy
 from katana_sm.core.babbling import RandomBabbling
 from katana_sm.core.body import step_toward
-from katana_sm.core.dsm import DynamicSensoryMotor, local_linear_laws
+from katana_sm.core.dsm import DynamicSensoryMotor, local_linear_laws, nearest_l1, support_tree
 from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.oracle import Oracle
 from katana_sm.core.reinforcement import ReinforcementStrategy
 from katana_sm.core.saw import l1_distances
-from katana_sm.core.selection import all_commands, choose_commands, limit_checker
+from katana_sm.core.selection import (all_commands, both, choose_commands, limit_checker,
+                                      support_checker)
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -436,6 +437,8 @@ class DSMBatch(_SnapshotBatch):
                          for i in range(n)] for m in self.models]
         self._combos = all_commands(n)
         self._layer_axis = np.arange(n)[None, :, None]
+        if self.config.support_radius:
+            self._support = [support_tree(m.layers) for m in self.models]
         #: Candidate lists built so far (a measure of the search work).
         self.searches = 0
         self.reset()
@@ -535,8 +538,24 @@ class DSMBatch(_SnapshotBatch):
         allowed = None
         if self.config.respect_limits:
             allowed = limit_checker(theta_n, space.step_normalised, self.config.select)
+        if self.config.support_radius:
+            allowed = both(allowed, support_checker(
+                theta_n, space.step_normalised, self.config.select,
+                self._support_distance(arms), self.config.support_radius))
         return choose_commands(moves, x_world, x_target, self.config.select, self.reward,
                                allowed, self.config.magnitude, self._combos)
+
+    def _support_distance(self, arms):
+        """Return ``distance(points)`` for arms ``arms``: each to its own snapshot's."""
+        snaps = self.arms[arms]
+
+        def distance(points):
+            out = np.empty(points.shape[:-1])
+            for s in np.unique(snaps):
+                sel = snaps == s
+                out[sel] = nearest_l1(self._support[s], points[sel])
+            return out
+        return distance
 
 
 class OracleBatch:

@@ -90,6 +90,47 @@ def limit_checker(theta_n, step_n, select):
     return allowed
 
 
+def support_checker(theta_n, step_n, select, distance, radius):
+    """
+    Return the ``allowed`` function of :func:`choose_commands` for a support radius.
+
+    It keeps arms near their laws' prototypes. A candidate is allowed if a whole step
+    of it lands within ``radius`` of a prototype, or nearer one than the posture is
+    now (the way back into the support), or if it keeps still: the laws are not
+    followed where nothing was learned, where a fit extrapolates.
+
+    :param theta_n: normalised joints, ``(b, n)``.
+    :param step_n: the step in normalised units, ``(n,)``.
+    :param select: ``jointwise`` or ``exhaustive``.
+    :param distance: ``distance(points)``: the distance (normalised L1) of every point
+        ``(..., n)`` to its nearest prototype, shape ``(...)``.
+    :param radius: the support's radius (normalised L1).
+    """
+    theta_n = np.asarray(theta_n, dtype=float)
+    step_n = np.asarray(step_n, dtype=float)
+    b, n = theta_n.shape
+    now = distance(theta_n)
+
+    def allowed(candidates):
+        if select == 'jointwise':
+            signs = candidates.reshape(-1)  # (3,): each joint alone
+            moves = np.eye(n)[:, None, :] * signs[None, :, None] * step_n  # (n, 3, n)
+            d = distance(theta_n[:, None, None, :] + moves[None])  # (b, n, 3)
+            return (d <= radius) | (d < now[:, None, None] - 1e-12) | (signs == 0.0)
+        combos = candidates.reshape(-1, n)
+        d = distance(theta_n[:, None, :] + combos[None] * step_n)  # (b, 3^n)
+        ok = (d <= radius) | (d < now[:, None] - 1e-12) | ~combos.any(axis=1)
+        return np.broadcast_to(ok[:, :, None], ok.shape + (n,))
+    return allowed
+
+
+def both(first, second):
+    """Return the ``allowed`` function passing what both pass (either may be None)."""
+    if first is None or second is None:
+        return first if second is None else second
+    return lambda candidates: first(candidates) & second(candidates)
+
+
 def choose_one_jointwise(moves, x_hand, x_target):
     """
     Pick one arm's command, each joint alone, for the default reward and fixed steps.
