@@ -32,11 +32,15 @@ callback that is running, so a node's ``destroy_node`` still has a live context 
 save a checkpoint, to send a last stop command).
 """
 
+import contextlib
+import fcntl
 import functools
 import importlib
 import os
 import signal
+import tempfile
 import threading
+import time
 
 from katana_sm.ros import dds_config
 from katana_sm.ros.names import normalize_type_name
@@ -53,6 +57,10 @@ EXECUTOR_ENV = 'KATANA_SM_RCLPY_EXECUTOR'
 PUBLICATION_MODE_ENV = 'RMW_FASTRTPS_PUBLICATION_MODE'
 #: The longest the executor waits before looking at signals and shutdown requests again.
 MAX_WAIT_S = 0.1
+#: How long a node waits for its turn to be destroyed (see :func:`one_teardown_at_a_time`)
+#: before it goes ahead anyway, and how long it then lets discovery settle.
+TEARDOWN_TURN_S = 5.0
+TEARDOWN_SETTLE_S = 0.05
 
 _executor = None
 _stop = threading.Event()
@@ -130,7 +138,56 @@ class NodeImpl:
     def destroy(self):
         if _executor is not None:
             _executor.remove_node(self.node)
-        self.node.destroy_node()
+        with one_teardown_at_a_time():
+            self.node.destroy_node()
+
+
+def teardown_lock_path():
+    """Return the lock file of this user's processes on this ``ROS_DOMAIN_ID``."""
+    domain = os.environ.get('ROS_DOMAIN_ID', '').strip() or '0'
+    return os.path.join(tempfile.gettempdir(),
+                        f'katana_sm-{os.getuid()}-domain{domain}-teardown.lock')
+
+
+@contextlib.contextmanager
+def one_teardown_at_a_time(turn_s=None, settle_s=None):
+    """
+    Destroy nodes one process at a time, on this machine and ``ROS_DOMAIN_ID``.
+
+    Why: destroying the last node of a process deletes its Fast DDS participant, and
+    Fast DDS 2.14.5 (the Jazzy wheels') deadlocks when that deletion meets one of the
+    participant's discovery callbacks still running, which a peer that is leaving at the
+    same moment starts (a peer's endpoints or participant removed). When a whole graph
+    stops at once (Ctrl-C, a launcher's SIGINT to every node) that happened here in
+    about 2 % of 12-participant roll calls: one process stuck for good in
+    ``destroy_node``, the GIL held. Taking turns on a lock file (``flock``, released by
+    the kernel however the holder ends), a process deletes its participant while its
+    peers hold still, after ``settle_s`` for the callbacks of the one before to end.
+    A turn that does not come within ``turn_s`` (a holder stuck for another reason)
+    is not waited for longer.
+    """
+    turn_s = TEARDOWN_TURN_S if turn_s is None else turn_s
+    settle_s = TEARDOWN_SETTLE_S if settle_s is None else settle_s
+    fd = None
+    try:
+        fd = os.open(teardown_lock_path(), os.O_RDWR | os.O_CREAT, 0o600)
+        end = time.monotonic() + turn_s
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > end:
+                    break
+                time.sleep(0.005)
+        time.sleep(settle_s)
+    except OSError:
+        pass  # no lock file to be had (a read-only /tmp): destroy as before
+    try:
+        yield
+    finally:
+        if fd is not None:
+            os.close(fd)
 
 
 @functools.lru_cache(maxsize=None)

@@ -13,7 +13,8 @@
 # limitations under the License.
 
 """
-A node's way out: the executor goes before the node, and a way out that hangs ends.
+A node's way out: the executor goes before the node, a way out that hangs ends, and
+on rclpy the processes of a domain destroy their nodes one at a time.
 
 ``run`` is driven here by a recording backend (the order is ``run``'s, whatever the
 middleware); the order's reason, a deadlock of rclpy's EventsExecutor with Fast DDS
@@ -21,9 +22,13 @@ when the last node is finalised inside the executor's shutdown, is in
 ``backend_rclpy.release_executor``. The real backends are checked to offer the step.
 """
 
+import os
 import subprocess
 import sys
+import tempfile
 import textwrap
+import threading
+import time
 import types
 
 from katana_sm.ros import interface
@@ -111,3 +116,53 @@ def test_a_way_out_that_hangs_ends_with_every_stack_and_status_1():
     assert 'returned' not in result.stdout
     assert 'Timeout (0:00:01)!' in result.stderr, result.stderr
     assert 'in destroy_node' in result.stderr, result.stderr
+
+
+def _turns(monkeypatch, tmp_path):
+    rclpy_backend = pytest.importorskip('katana_sm.ros.backend_rclpy')
+    monkeypatch.setattr(tempfile, 'tempdir', str(tmp_path))
+    monkeypatch.setenv('ROS_DOMAIN_ID', '77')
+    return rclpy_backend
+
+
+def _hold(backend, events, name, release, **turn):
+    with backend.one_teardown_at_a_time(settle_s=0.0, **turn):
+        events.append(f'{name} in')
+        release.wait(10)
+        events.append(f'{name} out')
+
+
+def test_nodes_are_destroyed_one_process_at_a_time(monkeypatch, tmp_path):
+    backend = _turns(monkeypatch, tmp_path)
+    events, first_done, second_done = [], threading.Event(), threading.Event()
+    first = threading.Thread(target=_hold, args=(backend, events, 'A', first_done))
+    first.start()
+    while events != ['A in']:
+        time.sleep(0.001)
+    # A second holder (another open file: flock sees another process) waits its turn.
+    second = threading.Thread(target=_hold, args=(backend, events, 'B', second_done))
+    second.start()
+    time.sleep(0.3)
+    assert events == ['A in']
+    first_done.set()
+    second_done.set()
+    first.join(10)
+    second.join(10)
+    assert events == ['A in', 'A out', 'B in', 'B out']
+    assert os.path.basename(backend.teardown_lock_path()) == (
+        f'katana_sm-{os.getuid()}-domain77-teardown.lock')
+
+
+def test_a_turn_that_does_not_come_is_not_waited_for_longer(monkeypatch, tmp_path):
+    backend = _turns(monkeypatch, tmp_path)
+    events, never = [], threading.Event()
+    stuck = threading.Thread(target=_hold, args=(backend, events, 'A', never), daemon=True)
+    stuck.start()
+    while events != ['A in']:
+        time.sleep(0.001)
+    done = threading.Event()
+    done.set()
+    _hold(backend, events, 'B', done, turn_s=0.2)
+    assert events == ['A in', 'B in', 'B out']
+    never.set()
+    stuck.join(10)
