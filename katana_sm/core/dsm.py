@@ -38,7 +38,6 @@ from katana_sm.core.selection import (all_commands, both, choose_commands,
                                       choose_one_jointwise, limit_checker, negative_distance,
                                       support_checker)
 import numpy as np
-from scipy.spatial import cKDTree
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,6 +132,8 @@ class DSMConfig:
 
 def support_tree(layers):
     """Return a k-d tree of every prototype of ``layers`` (None if there are none)."""
+    # Imported here: a controller without a support radius does not load SciPy.
+    from scipy.spatial import cKDTree
     protos = [layer.prototypes for layer in layers if len(layer)]
     return cKDTree(np.vstack(protos)) if protos else None
 
