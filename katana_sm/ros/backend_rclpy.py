@@ -59,8 +59,8 @@ PUBLICATION_MODE_ENV = 'RMW_FASTRTPS_PUBLICATION_MODE'
 MAX_WAIT_S = 0.1
 #: How long a node waits for its turn to be destroyed (see :func:`one_teardown_at_a_time`)
 #: before it goes ahead anyway, and how long it then lets discovery settle.
-TEARDOWN_TURN_S = 5.0
-TEARDOWN_SETTLE_S = 0.05
+TEARDOWN_TURN_S = 2.0
+TEARDOWN_SETTLE_S = 0.02
 
 _executor = None
 _stop = threading.Event()
