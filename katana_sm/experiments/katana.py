@@ -45,18 +45,15 @@ from katana_sm.core.babbling import (BabblingConfig, exploration_generator, Goal
 from katana_sm.core.config import as_dict, check, check_choice, check_range, override
 from katana_sm.core.defaults import ArmConfig, default_as_config, default_dsm_config, SEED, STEPS
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor
-from katana_sm.core.metrics import error_stats
 from katana_sm.core.nearest_inverse import NearestInverse
 from katana_sm.core.oracle import Oracle, OracleConfig
 from katana_sm.core.protocol import build_tasks, EvalConfig, evaluates_at, ToolConfig
 from katana_sm.core.reaching import (ASBatch, DSMBatch, NNBatch, OracleBatch, RLBatch,
                                      run_continuous_batch, run_static_batch, StaticTask)
 from katana_sm.core.reinforcement import RLConfig
+# curves and seed_summary are the harness's too (the sweeps and the tests read them here).
+from katana_sm.experiments.katana_results import curves, MODELS, seed_summary  # noqa: F401
 import numpy as np
-
-#: The models, in report order: the paper's three, the nearest-neighbour inverse
-#: reference (learns from DSM's stream) and the oracle.
-MODELS = ('AS', 'DSM', 'RL', 'NN', 'oracle')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -430,66 +427,6 @@ def run_seed(config, seed_index=0, progress=None, pool=None):
                       if parts[key]['goals'] is not None},
             'dsm_neurons_per_layer': babbling['dsm_neurons_per_layer'],
             'babble_time_s': babble_time, 'wall_time_s': time.perf_counter() - started}
-
-
-# -- summaries ----------------------------------------------------------------------
-
-
-def curves(result, config):
-    """
-    Return per-evaluation rows of one seed's result.
-
-    :return: list of dicts ``step``, ``tool``, ``model``, ``neurons``, ``mean_m``,
-        ``median_m``, ``p90_m``, ``within`` (share within ``eval.within_m``).
-    """
-    rows = []
-    for ev in result['evaluations']:
-        for name in MODELS:
-            stats = error_stats(ev['errors'][name], config.eval.within_m)
-            rows.append({'seed': result['seed'], 'step': ev['step'], 'tool': ev['tool'],
-                         'model': name, 'neurons': ev['neurons'][name],
-                         'mean_m': stats['mean'], 'median_m': stats['median'],
-                         'p90_m': stats['p90'], 'within': stats['within']})
-    return rows
-
-
-def seed_summary(result, config):
-    """
-    Return the headline numbers of one seed, per model.
-
-    ``before_tool`` is the last evaluation without the tool, ``after_tool`` the first
-    with it (no babbling with the tool yet), ``final`` the last evaluation.
-    """
-    from katana_sm.core.metrics import recovery_steps
-    evs = result['evaluations']
-    before = [e for e in evs if not e['tool']][-1]
-    tooled = [e for e in evs if e['tool']]
-    after = tooled[0] if tooled else None
-    final = evs[-1]
-    out = {}
-    for name in MODELS:
-        row = {}
-        for phase, ev in (('before_tool', before), ('after_tool', after), ('final', final)):
-            if ev is None:
-                stats = {'mean': None, 'median': None, 'p90': None, 'within': None}
-            else:
-                stats = error_stats(ev['errors'][name], config.eval.within_m)
-            row[f'error_{phase}_m'] = stats['mean']
-            row[f'median_{phase}_m'] = stats['median']
-            row[f'p90_{phase}_m'] = stats['p90']
-            row[f'within_{phase}'] = stats['within']
-        if tooled:
-            reference = row['error_before_tool_m']
-            row['recovery_steps'] = recovery_steps(
-                [e['step'] for e in tooled],
-                [float(np.mean(e['errors'][name])) for e in tooled],
-                config.tool.at_step, reference, config.eval.recovery_factor)
-        else:
-            row['recovery_steps'] = None
-        row['neurons_before_tool'] = before['neurons'][name]
-        row['neurons_final'] = final['neurons'][name]
-        out[name] = row
-    return out
 
 
 # -- several seeds ------------------------------------------------------------------

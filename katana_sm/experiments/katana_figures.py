@@ -20,7 +20,7 @@ import os
 
 from katana_sm.core.config import as_dict
 from katana_sm.core.metrics import mean_spread
-from katana_sm.experiments.katana import curves, MODELS, seed_summary
+from katana_sm.experiments.katana_results import curves, MODELS, seed_summary
 from katana_sm.experiments.plotting import COLOURS, ERROR_LABEL, figure, finish, NEURONS_LABEL
 import numpy as np
 

@@ -1,0 +1,78 @@
+# Copyright 2026 The katana_sm authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""What one seed's result of the Katana experiment says: its curves and headline numbers."""
+
+from katana_sm.core.metrics import error_stats, recovery_steps
+import numpy as np
+
+#: The models, in report order: the paper's three, the nearest-neighbour inverse
+#: reference (learns from DSM's stream) and the oracle.
+MODELS = ('AS', 'DSM', 'RL', 'NN', 'oracle')
+
+
+def curves(result, config):
+    """
+    Return per-evaluation rows of one seed's result.
+
+    :return: list of dicts ``step``, ``tool``, ``model``, ``neurons``, ``mean_m``,
+        ``median_m``, ``p90_m``, ``within`` (share within ``eval.within_m``).
+    """
+    rows = []
+    for ev in result['evaluations']:
+        for name in MODELS:
+            stats = error_stats(ev['errors'][name], config.eval.within_m)
+            rows.append({'seed': result['seed'], 'step': ev['step'], 'tool': ev['tool'],
+                         'model': name, 'neurons': ev['neurons'][name],
+                         'mean_m': stats['mean'], 'median_m': stats['median'],
+                         'p90_m': stats['p90'], 'within': stats['within']})
+    return rows
+
+
+def seed_summary(result, config):
+    """
+    Return the headline numbers of one seed, per model.
+
+    ``before_tool`` is the last evaluation without the tool, ``after_tool`` the first
+    with it (no babbling with the tool yet), ``final`` the last evaluation.
+    """
+    evs = result['evaluations']
+    before = [e for e in evs if not e['tool']][-1]
+    tooled = [e for e in evs if e['tool']]
+    after = tooled[0] if tooled else None
+    final = evs[-1]
+    out = {}
+    for name in MODELS:
+        row = {}
+        for phase, ev in (('before_tool', before), ('after_tool', after), ('final', final)):
+            if ev is None:
+                stats = {'mean': None, 'median': None, 'p90': None, 'within': None}
+            else:
+                stats = error_stats(ev['errors'][name], config.eval.within_m)
+            row[f'error_{phase}_m'] = stats['mean']
+            row[f'median_{phase}_m'] = stats['median']
+            row[f'p90_{phase}_m'] = stats['p90']
+            row[f'within_{phase}'] = stats['within']
+        if tooled:
+            reference = row['error_before_tool_m']
+            row['recovery_steps'] = recovery_steps(
+                [e['step'] for e in tooled],
+                [float(np.mean(e['errors'][name])) for e in tooled],
+                config.tool.at_step, reference, config.eval.recovery_factor)
+        else:
+            row['recovery_steps'] = None
+        row['neurons_before_tool'] = before['neurons'][name]
+        row['neurons_final'] = final['neurons'][name]
+        out[name] = row
+    return out
