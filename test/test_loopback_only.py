@@ -23,8 +23,9 @@ participants holds a roll call: there must be none, and the roll call must be
 complete. A packet sent there on purpose afterwards must be counted, so a capture
 that sees nothing cannot pass for one that saw no traffic. A roll call in which a
 participant hit Fast DDS's deadlock at participant deletion (after it had heard all)
-is held once more in a namespace of its own, and must then end whole. Both ends of the veth pair
-are in the namespace: nothing sent there can reach another machine either way.
+is held once more in a namespace of its own, and must then end whole. Both ends of
+the veth pair are in the namespace: nothing sent there can reach another machine
+either way.
 """
 
 import json
@@ -135,7 +136,8 @@ def stuck_deleting_the_participant(work, attempt):
     Fast DDS 2.14.5 (the Jazzy wheels') can deadlock deleting a participant while one
     of its discovery callbacks runs, common when a whole graph leaves at once: the
     process has done its work, then sits in rclpy's ``destroy_node`` until our teardown
-    deadline ends it with status 1 and every stack (README: "Known problems"). Such a
+    deadline ends it with status 1 and every stack (README: "Fast DDS's deadlock at
+    participant deletion"; ``backend_rclpy.one_teardown_at_a_time``). Such a
     participant must still have heard the whole roll call.
     """
     stuck = []
@@ -204,7 +206,8 @@ def test_twelve_participants_discover_each_other_without_a_packet_off_loopback(n
     if attempt:
         stuck = stuck_deleting_the_participant(work, 0)
         warnings.warn(f'roll call run twice: {", ".join(stuck)} stuck deleting the Fast '
-                      f'DDS participant the first time (README: Known problems)')
+                      f'DDS participant the first time (README: "Fast DDS\'s deadlock '
+                      f'at participant deletion")')
         assert int(counts.get('control1', '0')) >= 1, 'the second capture saw nothing'
     statuses = roll_statuses(work, attempt)
     failed = {name: status for name, status in statuses.items() if status != '0'}

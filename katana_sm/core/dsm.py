@@ -496,11 +496,10 @@ class DynamicSensoryMotor(Model):
         if self.config.respect_limits:
             allowed = limit_checker(theta_n[None], self.space.step_normalised,
                                     self.config.select)
-        distance = self.support_distance() if self.config.support_radius else None
-        if distance is not None:
+        if self.config.support_radius:
             allowed = both(allowed, support_checker(
-                theta_n[None], self.space.step_normalised, self.config.select, distance,
-                self.config.support_radius))
+                theta_n[None], self.space.step_normalised, self.config.select,
+                self.support_distance(), self.config.support_radius))
         # eq. 22-28: the command whose predicted hand maximises the reward's gain
         return choose_commands(moves, np.asarray(x_hand, dtype=float)[None],
                                np.asarray(x_target, dtype=float)[None], self.config.select,
@@ -510,12 +509,10 @@ class DynamicSensoryMotor(Model):
         """
         Return ``distance(points)``: each point's distance to the nearest prototype.
 
-        Normalised L1 over the prototypes of every layer; None while there are none.
-        The search tree is made again only when a layer has grown.
+        Normalised L1 over the prototypes of every layer; 0 while there are none (so
+        nothing is refused). The search tree is made again only when a layer has grown.
         """
         sizes = tuple(len(layer) for layer in self.layers)
-        if not any(sizes):
-            return None
         if self._support is None or self._support[0] != sizes:
             self._support = (sizes, support_tree(self.layers))
         return functools.partial(nearest_l1, self._support[1])

@@ -108,7 +108,7 @@ def support_checker(theta_n, step_n, select, distance, radius):
     """
     theta_n = np.asarray(theta_n, dtype=float)
     step_n = np.asarray(step_n, dtype=float)
-    b, n = theta_n.shape
+    n = theta_n.shape[1]
     now = distance(theta_n)
 
     def allowed(candidates):
