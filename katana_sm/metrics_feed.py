@@ -19,17 +19,18 @@ The one piece the live ``metrics_recorder`` node and the bag analysis share, so 
 they compute the same numbers from the same messages: each arm's ``hand_position``,
 each controller's ``metrics`` (its neuron count and model name) and the reaching
 task's ``/experiment/events``. A stop is measured with each arm's hand sample nearest
-its stamp within ``tolerance_s`` (:class:`~katana_sm.core.recorder.StopRecorder`),
+its stamp within ``tolerance_s``, or interpolated across a gap of at most
+``max_gap_s`` in the arm's stream (:class:`~katana_sm.core.recorder.StopRecorder`),
 live and in a bag alike.
 """
 
-from katana_sm.core.recorder import DEFAULT_TOLERANCE_S, StopRecorder
+from katana_sm.core.recorder import DEFAULT_MAX_GAP_S, DEFAULT_TOLERANCE_S, StopRecorder
 from katana_sm.ros.messages import BadMessage, read_diagnostics, read_point, stamp_ns
 import numpy as np
 
 #: The recorder's row, in the column order of its CSV (the live one and the bag's).
-CSV_FIELDS = ('step', 'tool', 'model', 'stops', 'missing', 'neurons', 'mean_m', 'median_m',
-              'p90_m')
+CSV_FIELDS = ('step', 'tool', 'model', 'stops', 'missing', 'bridged', 'neurons', 'mean_m',
+              'median_m', 'p90_m')
 
 
 class MetricsFeed:
@@ -39,12 +40,14 @@ class MetricsFeed:
     :param arms: arm namespaces, e.g. ``('/as', '/dsm', '/rl')``.
     :param tolerance_s: largest distance (s) between a stop's stamp and the hand
         sample that measures it.
+    :param max_gap_s: widest gap (s) in an arm's stream across which a stop is
+        measured by interpolation (0: never).
     """
 
-    def __init__(self, arms, tolerance_s=DEFAULT_TOLERANCE_S):
+    def __init__(self, arms, tolerance_s=DEFAULT_TOLERANCE_S, max_gap_s=DEFAULT_MAX_GAP_S):
         self.arms = [a.rstrip('/') for a in arms]
         self.models = {arm: arm.strip('/').upper() or arm for arm in self.arms}
-        self.recorder = StopRecorder(self.arms, tolerance_s=tolerance_s)
+        self.recorder = StopRecorder(self.arms, tolerance_s=tolerance_s, max_gap_s=max_gap_s)
         #: ``(step, tool)`` of an evaluation that started and has not ended, or None.
         self.open_evaluation = None
 

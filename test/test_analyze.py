@@ -14,6 +14,7 @@
 
 """``katana-sm analyze`` on bags written here with plain rosbags: numbers and refusals."""
 
+import csv
 import json
 import os
 import shutil
@@ -77,9 +78,21 @@ def test_a_real_time_bag_is_measured_with_the_hand_sample_nearest_each_stop(tmp_
         row = rows[(e['step'], e['tool'], e['model'])]
         assert (row['stops'], row['missing']) == (4, 0), row
         assert row['errors_m'] == pytest.approx(e['errors_m'], abs=1e-15)
-    tight = analyze(bag, tmp_path / 'tight', figures=False, tolerance_s=0.001)
+    tight = analyze(bag, tmp_path / 'tight', figures=False, tolerance_s=0.001, max_gap_s=0)
     assert all(r['missing'] == 4 and r['mean_m'] is None for r in tight['rows'])
     assert tight['config']['stop_tolerance_s'] == 0.001
+    assert tight['config']['stop_max_gap_s'] == 0
+    # By default a stop with no sample that near is interpolated between its neighbours;
+    # DSM's samples come 4 ms before each stop, so its last stop of an evaluation has no
+    # sample after it before the next evaluation closes it: missing, with no sample after.
+    bridged = analyze(bag, tmp_path / 'bridged', figures=False, tolerance_s=0.001)
+    expected = {'AS': (0, 4, []), 'RL': (0, 4, []), 'DSM': (1, 3, [(3, 0.004, None)])}
+    for r in bridged['rows']:
+        gaps = [(i, round(before, 9), after) for i, before, after in r['gaps']]
+        assert (r['missing'], r['bridged'], gaps) == expected[r['model']], r
+    with open(tmp_path / 'bridged' / 'metrics.csv', newline='') as stream:
+        assert sorted({(r['model'], r['bridged']) for r in csv.DictReader(stream)}) == \
+            [('AS', '4'), ('DSM', '3'), ('RL', '4')]
 
 
 def test_the_live_recorders_feed_and_the_bag_analysis_give_the_same_rows(tmp_path):
@@ -104,10 +117,11 @@ def test_the_live_recorders_feed_and_the_bag_analysis_give_the_same_rows(tmp_pat
     assert analyze(bag, tmp_path / 'out', figures=False)['rows'] == live_rows
 
 
-def test_a_negative_stop_tolerance_is_refused_naming_the_option(capsys):
+@pytest.mark.parametrize('option', ['--stop-tolerance', '--stop-max-gap'])
+def test_a_negative_stop_duration_is_refused_naming_the_option(capsys, option):
     with pytest.raises(SystemExit):
-        analyze_main(['some.bag', '--out', 'x', '--stop-tolerance', '-1'])
-    assert '--stop-tolerance' in capsys.readouterr().err
+        analyze_main(['some.bag', '--out', 'x', option, '-1'])
+    assert option in capsys.readouterr().err
 
 
 def test_the_summary_has_reproduces_form_with_before_after_and_final(tmp_path, run):

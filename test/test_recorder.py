@@ -97,10 +97,71 @@ def test_in_real_time_a_stop_is_measured_with_the_hand_sample_nearest_its_stamp(
 
 
 def test_a_hand_sample_further_than_the_tolerance_does_not_measure_the_stop():
-    rows = real_time_run(StopRecorder(['AS'], tolerance_s=0.002), {'AS': 3_000_000})
+    # Without interpolation across gaps, the tolerance alone decides.
+    rows = real_time_run(StopRecorder(['AS'], tolerance_s=0.002, max_gap_s=0),
+                         {'AS': 3_000_000})
     assert (rows['AS']['missing'], rows['AS']['mean_m']) == (4, None)
-    rows = real_time_run(StopRecorder(['AS'], tolerance_s=0.003), {'AS': 3_000_000})
-    assert rows['AS']['missing'] == 0
+    # Each missing stop says how far the samples on either side were: 7 ms and 3 ms.
+    assert [(i, round(b, 6), round(a, 6)) for i, b, a in rows['AS']['gaps']] == \
+        [(i, 0.007, 0.003) for i in range(4)]
+    rows = real_time_run(StopRecorder(['AS'], tolerance_s=0.003, max_gap_s=0),
+                         {'AS': 3_000_000})
+    assert (rows['AS']['missing'], rows['AS']['bridged'], rows['AS']['gaps']) == (0, 0, [])
+
+
+def stalled_run(rec, stall_ns, stop_ns=1_000_000_000, period_ns=20_000_000):
+    """
+    Feed ``rec`` an arm at 50 Hz whose process was held back for ``stall_ns`` around a stop.
+
+    The hand sits at ``(stamp_s, 0, 0)``; the stall is centred on the stop, so no sample
+    lies within half of it on either side. Return the evaluation's row.
+    """
+    rec.start(0, False)
+    half = stall_ns // 2
+    t = stop_ns - 25 * period_ns
+    while t <= stop_ns + 25 * period_ns:
+        if not stop_ns - half < t < stop_ns + half:
+            rec.hand('a', t, [t * 1e-9, 0.0, 0.0])
+        if t == stop_ns - 5 * period_ns:
+            rec.stop(stop_ns, [0.0, 0.0, 0.0])
+        t += period_ns
+    rows = rec.end() + rec.flush()
+    assert len(rows) == 1
+    return rows[0]
+
+
+def test_a_stop_in_a_gap_of_the_hand_stream_is_measured_by_interpolating_across_it():
+    # On a loaded machine an arm's process may publish nothing for a few periods; the
+    # stop falls in the gap, 150 ms wide here, with no sample within the 50 ms tolerance.
+    row = stalled_run(StopRecorder(['a']), 150_000_000)
+    assert (row['missing'], row['bridged'], row['gaps']) == (0, 1, [])
+    # The samples on either side are 80 ms before and after the stop at 1 s: the hand
+    # interpolated at the stop's stamp is 1 s along x, its distance to the origin.
+    assert row['errors_m'] == pytest.approx([1.0], abs=1e-12)
+    # The nearest sample, within the tolerance, is still preferred where there is one.
+    row = stalled_run(StopRecorder(['a']), 60_000_000)
+    assert (row['missing'], row['bridged']) == (0, 0)
+    assert row['errors_m'] == pytest.approx([0.96])
+
+
+def test_a_gap_wider_than_the_largest_bridged_leaves_the_stop_missing_saying_how_wide():
+    row = stalled_run(StopRecorder(['a'], max_gap_s=0.1), 150_000_000)
+    assert (row['missing'], row['bridged'], row['mean_m']) == (1, 0, None)
+    (index, before, after), = row['gaps']
+    assert (index, before, after) == (0, pytest.approx(0.08), pytest.approx(0.08))
+    # Nor is a stop bridged past the last sample an arm sent.
+    rec = StopRecorder(['a'])
+    rec.start(0, False)
+    rec.hand('a', 900_000_000, [1.0, 0.0, 0.0])
+    rec.stop(1_000_000_000, [0.0, 0.0, 0.0])
+    rec.end()
+    row, = rec.flush()
+    assert (row['missing'], row['gaps']) == (1, [(0, pytest.approx(0.1), None)])
+
+
+def test_a_negative_largest_gap_is_refused():
+    with pytest.raises(ValueError, match='max_gap_s'):
+        StopRecorder(['a'], max_gap_s=-1)
 
 
 def test_a_stop_waits_for_a_sample_after_its_stamp_which_may_be_nearer():

@@ -23,7 +23,12 @@ median and 90th percentile, and the neurons.
 
 A stop is measured with each arm's hand sample **nearest the stop's stamp**, among
 the samples received before the evaluation ends, if it lies within
-``tolerance_s`` of it; otherwise the stop counts as missing. In lock-step every
+``tolerance_s`` of it. A stop that falls in a gap of an arm's stream (a process
+that the scheduler held back for a few periods publishes nothing meanwhile) is
+measured with the hand **interpolated linearly** between the samples on either
+side of it, as tf2 interpolates a transform, if they are at most ``max_gap_s``
+apart; the row counts such stops (``bridged``). Otherwise the stop counts as
+missing, and the row says how far the nearest samples were. In lock-step every
 stamp is the simulated time of one arm step, so the nearest sample is the one of
 the same stamp; in real time the stop carries the conductor's clock and the hand
 the arm's (or the tracker's), which never coincide: both are the ROS time the
@@ -45,6 +50,9 @@ import numpy as np
 #: Default largest distance (s) between a stop's stamp and the hand sample that
 #: measures it: five periods of the default 100 Hz arm, three of a 30 Hz camera.
 DEFAULT_TOLERANCE_S = 0.05
+#: Default widest gap (s) in an arm's hand stream across which a stop is measured by
+#: interpolation: 25 periods of a 50 Hz arm, 15 frames of a 30 Hz camera.
+DEFAULT_MAX_GAP_S = 0.5
 #: An arm whose samples stay this far (s of stamps) behind the others' is given up on.
 SETTLE_S = 1.0
 
@@ -58,14 +66,20 @@ class StopRecorder:
         or after the hand it refers to).
     :param tolerance_s: largest distance (s) between a stop's stamp and the hand
         sample that measures it; 0 asks for the same stamp.
+    :param max_gap_s: widest gap (s) between the samples on either side of a stop
+        with none within the tolerance across which the hand is interpolated; 0 never.
     """
 
-    def __init__(self, arms, history=4096, tolerance_s=DEFAULT_TOLERANCE_S):
+    def __init__(self, arms, history=4096, tolerance_s=DEFAULT_TOLERANCE_S,
+                 max_gap_s=DEFAULT_MAX_GAP_S):
         if not tolerance_s >= 0:
             raise ValueError(f'tolerance_s must be >= 0, got {tolerance_s!r}')
+        if not max_gap_s >= 0:
+            raise ValueError(f'max_gap_s must be >= 0, got {max_gap_s!r}')
         self.arms = list(arms)
         self.history = int(history)
         self.tolerance_ns = int(round(float(tolerance_s) * 1e9))
+        self.max_gap_ns = int(round(float(max_gap_s) * 1e9))
         self._stamps = {a: [] for a in self.arms}   # sorted
         self._hands = {a: {} for a in self.arms}    # stamp -> xyz
         self._neurons = dict.fromkeys(self.arms, 0)
@@ -109,7 +123,9 @@ class StopRecorder:
         """
         rows = self.flush()
         self._eval = {'step': int(step), 'tool': bool(tool), 'label': label,
-                      'errors': {a: {} for a in self.arms}, 'stops': 0}
+                      'errors': {a: {} for a in self.arms}, 'stops': 0,
+                      'bridged': dict.fromkeys(self.arms, 0),
+                      'gaps': {a: [] for a in self.arms}}
         return rows
 
     def stop(self, stamp_ns, target):
@@ -143,11 +159,39 @@ class StopRecorder:
             self._newest > stop['stamp'] + self.tolerance_ns + int(SETTLE_S * 1e9)
         if not (settled or final or given_up):
             return False
+        ev = stop['eval']
         if stamp is not None:
-            stop['eval']['errors'][arm][stop['index']] = float(
-                np.linalg.norm(self._hands[arm][stamp] - stop['target']))
+            hand = self._hands[arm][stamp]
+        else:
+            hand, before, after = self._bridge(arm, stop['stamp'])
+            if hand is not None:
+                ev['bridged'][arm] += 1
+            else:
+                ev['gaps'][arm].append((stop['index'], before, after))
+        if hand is not None:
+            ev['errors'][arm][stop['index']] = float(np.linalg.norm(hand - stop['target']))
         stop['done'].add(arm)
         return True
+
+    def _bridge(self, arm, stamp_ns):
+        """
+        Return ``(hand, before_s, after_s)``: ``arm``'s hand interpolated at ``stamp_ns``.
+
+        ``hand`` is None unless samples on either side lie at most ``max_gap_s`` apart;
+        ``before_s`` and ``after_s`` are their distances (s) to the stamp, None for a
+        side with no sample.
+        """
+        stamps = self._stamps[arm]
+        i = bisect.bisect_left(stamps, stamp_ns)
+        before = stamps[i - 1] if i > 0 else None
+        after = stamps[i] if i < len(stamps) else None
+        distances = (None if before is None else (stamp_ns - before) * 1e-9,
+                     None if after is None else (after - stamp_ns) * 1e-9)
+        if before is None or after is None or after - before > self.max_gap_ns:
+            return (None,) + distances
+        w = (stamp_ns - before) / (after - before)
+        hand = (1.0 - w) * self._hands[arm][before] + w * self._hands[arm][after]
+        return (hand,) + distances
 
     def _resolve(self, final=False):
         still = []
@@ -166,7 +210,10 @@ class StopRecorder:
         An evaluation is complete once each of its stops is settled on every arm; its
         rows are returned then, by this call, by :meth:`hand`, :meth:`start` or
         :meth:`flush`, and kept in :attr:`rows`. A stop with no hand sample within the
-        tolerance counts as missing (``missing`` in the row).
+        tolerance and none to interpolate between counts as missing (``missing`` in the
+        row; ``gaps`` gives, for each, its index and how far (s) the samples before and
+        after it were, None where there was none); ``bridged`` counts the stops
+        measured by interpolation.
         """
         ev, self._eval = self._eval, None
         if ev is None:
@@ -203,6 +250,7 @@ class StopRecorder:
             errors = np.asarray([measured[i] for i in sorted(measured)])
             row = {'step': ev['step'], 'tool': ev['tool'], 'model': arm,
                    'stops': ev['stops'], 'missing': ev['stops'] - len(errors),
+                   'bridged': ev['bridged'][arm], 'gaps': list(ev['gaps'][arm]),
                    'neurons': ev['neurons'].get(arm, 0)}
             if errors.size:
                 row.update(mean_m=float(errors.mean()), median_m=float(np.median(errors)),

@@ -41,7 +41,7 @@ import sys
 import time
 
 from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
-from katana_sm.core.recorder import DEFAULT_TOLERANCE_S
+from katana_sm.core.recorder import DEFAULT_MAX_GAP_S, DEFAULT_TOLERANCE_S
 from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
 from katana_sm.ros.bag_read import BagError, open_bag
 from katana_sm.ros.messages import BadMessage
@@ -115,10 +115,12 @@ class Replay(MetricsFeed):
 
     :param arms: arm namespaces, e.g. ``('/as', '/dsm', '/rl')``.
     :param tolerance_s: largest distance (s) between a stop and its hand sample.
+    :param max_gap_s: widest gap (s) in a hand stream across which a stop is interpolated.
     """
 
-    def __init__(self, arms=DEFAULT_ARMS, tolerance_s=DEFAULT_TOLERANCE_S):
-        super().__init__(arms, tolerance_s)
+    def __init__(self, arms=DEFAULT_ARMS, tolerance_s=DEFAULT_TOLERANCE_S,
+                 max_gap_s=DEFAULT_MAX_GAP_S):
+        super().__init__(arms, tolerance_s, max_gap_s)
         self.rows = []
         self.dropped = []
 
@@ -139,18 +141,19 @@ class Replay(MetricsFeed):
 
 
 def replay(bag, arms=DEFAULT_ARMS, store=None, hand=HAND_TOPIC,
-           tolerance_s=DEFAULT_TOLERANCE_S):
+           tolerance_s=DEFAULT_TOLERANCE_S, max_gap_s=DEFAULT_MAX_GAP_S):
     """
     Replay a bag's events, hands and metrics; return ``(rows, warnings)``.
 
     ``rows`` are the live recorder's rows (plus ``errors_m``, every stop's error).
 
     :param tolerance_s: largest distance (s) between a stop's stamp and its hand sample.
+    :param max_gap_s: widest gap (s) in a hand stream across which a stop is interpolated.
     """
     store = store or _typestore()
     topics = needed_topics(arms, hand)
     handlers = {}
-    state = Replay(arms, tolerance_s)
+    state = Replay(arms, tolerance_s, max_gap_s)
     handlers[EVENTS_TOPIC] = state.on_event
     for arm in state.arms:
         handlers[f'{arm}/{hand}'] = lambda m, arm=arm: state.on_hand(arm, m)
@@ -263,11 +266,12 @@ def _mm(value, digits=1):
 
 def table_markdown(rows):
     """Return the per-evaluation rows as a Markdown table (errors in mm)."""
-    lines = ['| step | tool | model | stops | missing | neurons | mean (mm) | median (mm) | '
-             'p90 (mm) |', '|---|---|---|---|---|---|---|---|---|']
+    lines = ['| step | tool | model | stops | missing | bridged | neurons | mean (mm) | '
+             'median (mm) | p90 (mm) |', '|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         lines.append(f"| {r['step']} | {'yes' if r['tool'] else 'no'} | {r['model']} | "
-                     f"{r['stops']} | {r['missing']} | {r['neurons']} | {_mm(r['mean_m'], 3)} | "
+                     f"{r['stops']} | {r['missing']} | {r['bridged']} | {r['neurons']} | "
+                     f"{_mm(r['mean_m'], 3)} | "
                      f"{_mm(r['median_m'], 3)} | {_mm(r['p90_m'], 3)} |")
     return '\n'.join(lines)
 
@@ -371,7 +375,8 @@ def write_figures(rows, out_dir, tool_step):
 
 
 def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None,
-            figures=True, hand=HAND_TOPIC, tolerance_s=DEFAULT_TOLERANCE_S):
+            figures=True, hand=HAND_TOPIC, tolerance_s=DEFAULT_TOLERANCE_S,
+            max_gap_s=DEFAULT_MAX_GAP_S):
     """
     Recompute the reaching metrics of a recorded run and write them to ``out_dir``.
 
@@ -384,6 +389,8 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
         vision graph, whose recorder measures the simulator's true hand).
     :param tolerance_s: largest distance (s) between a stop's stamp and the hand sample
         that measures it (the live recorder's ``stop_tolerance_s``).
+    :param max_gap_s: widest gap (s) in a hand stream across which a stop is measured by
+        interpolation (the live recorder's ``stop_max_gap_s``; 0: never).
     :return: the summary (also ``summary.json``), with ``rows`` and ``files``.
     :raises AnalysisError: for a missing topic, a foreign type or no evaluation.
     :raises BagError: for a bag that cannot be read at all.
@@ -398,7 +405,7 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
     store = _typestore()
     with open_bag(bag) as opened:
         check_topics(opened, arms, store, hand)
-        rows, warnings = replay(opened, arms, store, hand, tolerance_s)
+        rows, warnings = replay(opened, arms, store, hand, tolerance_s, max_gap_s)
         if not rows:
             raise AnalysisError(f'{opened.path}: no complete evaluation in the bag (no start '
                                 f'and end events on {EVENTS_TOPIC})'
@@ -406,6 +413,7 @@ def analyze(bag, out_dir, arms=DEFAULT_ARMS, within_m=None, recovery_factor=None
         summary = summarise(rows, opened, arms, within_m, recovery_factor, warnings,
                             time.perf_counter() - started)
         summary['config']['stop_tolerance_s'] = float(tolerance_s)
+        summary['config']['stop_max_gap_s'] = float(max_gap_s)
     os.makedirs(out_dir, exist_ok=True)
     files = []
     path = os.path.join(out_dir, 'metrics.csv')
@@ -453,6 +461,10 @@ def add_analyze_arguments(parser):
                         metavar='S', help='largest distance (s) between a stop and the hand '
                         f'sample that measures it (default {DEFAULT_TOLERANCE_S}, the live '
                         "recorder's stop_tolerance_s)")
+    parser.add_argument('--stop-max-gap', type=_seconds, default=DEFAULT_MAX_GAP_S,
+                        metavar='S', help='widest gap (s) in a hand stream across which a stop '
+                        f'is measured by interpolation (default {DEFAULT_MAX_GAP_S}, the live '
+                        "recorder's stop_max_gap_s; 0: never)")
     parser.add_argument('--no-figures', action='store_true', help='write no figures')
     return parser
 
@@ -461,7 +473,8 @@ def run_analyze(args):
     """Run ``analyze`` from parsed arguments; print the table; return the exit code."""
     try:
         summary = analyze(args.bag, args.out, arms=args.arms, figures=not args.no_figures,
-                          hand=args.hand_topic, tolerance_s=args.stop_tolerance)
+                          hand=args.hand_topic, tolerance_s=args.stop_tolerance,
+                          max_gap_s=args.stop_max_gap)
     except (AnalysisError, BagError, OSError) as err:
         print(f'katana-sm analyze: error: {err}', file=sys.stderr)
         return 2

@@ -19,18 +19,21 @@ It listens to ``/experiment/events`` (evaluation start, stop ends, evaluation
 end), to each arm's ``hand_position`` and to each controller's ``metrics``
 (its neuron count), pairs every stop's target with every arm's hand sample
 nearest the stop's stamp, within ``stop_tolerance_s`` (the same stamp in
-lock-step; in real time the stop and the hand carry different nodes' clocks),
+lock-step; in real time the stop and the hand carry different nodes' clocks), or
+interpolated across a gap of at most ``stop_max_gap_s`` in the arm's stream (a
+loaded machine holds an arm's process back for a few periods now and then),
 with :class:`katana_sm.metrics_feed.MetricsFeed`, shared with the bag analysis,
 and when an evaluation has ended and every arm's hand has passed its last stop
 appends one row per model to ``csv_path`` and publishes the rows on ``metrics``
-(``diagnostic_msgs/DiagnosticArray``); at shutdown it writes what still waits.
+(``diagnostic_msgs/DiagnosticArray``); at shutdown it writes what still waits. A
+stop left missing is logged with how far the arm's samples on either side were.
 """
 
 import csv
 import os
 
 from katana_sm.core.config import check_range
-from katana_sm.core.recorder import DEFAULT_TOLERANCE_S
+from katana_sm.core.recorder import DEFAULT_MAX_GAP_S, DEFAULT_TOLERANCE_S
 from katana_sm.metrics_feed import CSV_FIELDS, MetricsFeed
 from katana_sm.ros.interface import Node, run
 from katana_sm.ros.messages import BadMessage, make_diagnostics
@@ -44,11 +47,13 @@ class MetricsRecorder(Node):
         super().__init__('metrics_recorder')
         p = self.declare_parameters({'arms': ['/as', '/dsm', '/rl'],
                                      'csv_path': 'metrics.csv',
-                                     'stop_tolerance_s': DEFAULT_TOLERANCE_S})
+                                     'stop_tolerance_s': DEFAULT_TOLERANCE_S,
+                                     'stop_max_gap_s': DEFAULT_MAX_GAP_S})
         check_range('stop_tolerance_s', p['stop_tolerance_s'], 0.0, 3600.0)
+        check_range('stop_max_gap_s', p['stop_max_gap_s'], 0.0, 3600.0)
         self.check_parameters()  # before csv_path is truncated: a typo must not cost results
         self.params = p
-        self.feed = MetricsFeed(p['arms'], p['stop_tolerance_s'])
+        self.feed = MetricsFeed(p['arms'], p['stop_tolerance_s'], p['stop_max_gap_s'])
         self.arms = self.feed.arms
         self.pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray', 'metrics')
         self.create_subscription('diagnostic_msgs/msg/DiagnosticArray', '/experiment/events',
@@ -95,9 +100,16 @@ class MetricsRecorder(Node):
         for row in rows:
             values = {k: row[k] for k in CSV_FIELDS}
             self.pub.publish(make_diagnostics(self, 0, row['model'], values))
-            self.logger.info(f"step {row['step']}{' (tool)' if row['tool'] else ''} "
-                             f"{row['model']}: mean {1000 * (row['mean_m'] or np.nan):.1f} mm "
-                             f"over {row['stops'] - row['missing']} stops")
+            evaluation = f"step {row['step']}{' (tool)' if row['tool'] else ''} {row['model']}"
+            bridged = (f" ({row['bridged']} across a gap in the hand stream)"
+                       if row['bridged'] else '')
+            self.logger.info(f"{evaluation}: mean {1000 * (row['mean_m'] or np.nan):.1f} mm "
+                             f"over {row['stops'] - row['missing']} stops{bridged}")
+            for index, before, after in row['gaps']:
+                self.logger.warning(f'{evaluation}: stop {index} missing: no hand sample '
+                                    f'within {self.params["stop_tolerance_s"]} s of it, '
+                                    f'the nearest {_ago(before)} before and {_ago(after)} '
+                                    f'after (stop_max_gap_s {self.params["stop_max_gap_s"]})')
 
     def destroy_node(self):
         """Write the evaluations still waiting for a hand (an arm went quiet), then stop."""
@@ -108,6 +120,10 @@ class MetricsRecorder(Node):
                     self.write(rows)
         finally:
             super().destroy_node()
+
+
+def _ago(seconds):
+    return 'none' if seconds is None else f'{seconds:.3f} s'
 
 
 def main(args=None):
