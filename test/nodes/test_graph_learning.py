@@ -15,6 +15,7 @@
 """The paper's graph, shortened, as real processes: babbling then reaching lowers the error."""
 
 import csv
+import threading
 import time
 
 from katana_sm.experiments.katana import make_config, run_seed
@@ -44,11 +45,13 @@ SHORT_YAML = """
 EVALUATIONS = (0, 300, 600)
 
 
-def run_paper_graph(tmp, params, timeout_s, env_of=None):
+def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None):
     """
     Run the paper's graph with ``params`` files (``{name: YAML}``) to the task's end.
 
     :param env_of: ``env_of(spec)`` gives a node's extra environment (default: none).
+    :param meddle: ``meddle(nodes, done)`` runs in a thread while the task runs, until
+        the :class:`threading.Event` ``done`` is set (before any node is stopped).
     :return: the conductor's exit code, every node's, the CSV rows, the logs, the wall time.
     """
     files = []
@@ -61,9 +64,16 @@ def run_paper_graph(tmp, params, timeout_s, env_of=None):
              for spec in paper_graph(files, csv_path=str(csv_path))]
     conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
     started = time.monotonic()
+    done = threading.Event()
+    meddler = threading.Thread(target=meddle, args=(nodes, done)) if meddle else None
     try:
+        if meddler:
+            meddler.start()
         code = conductor.wait(timeout_s=timeout_s)
     finally:
+        done.set()
+        if meddler:
+            meddler.join()
         codes = {n.spec.label: n.stop(grace_s=5.0) for n in nodes}
     logs = {n.spec.label: n.log() for n in nodes}
     with open(csv_path, newline='') as stream:

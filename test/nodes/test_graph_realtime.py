@@ -34,7 +34,12 @@ neurons, 47.9 mm at 300 and 600 steps; DSM 81 and 117 neurons, 15.5 mm):
 - RL (its own generator, not the harness's): 39-464 mm per evaluation, against
   30-481 mm for the harness over seeds 0-9;
 - stops: up to 4 of 72 missing while the arm kept only 10 hand samples for a
-  lagging recorder, none in the 12 runs since it keeps 1000.
+  lagging recorder, none in the 12 runs since it keeps 1000; then 4 in a CI run
+  (70.7 s of wall time, twice this machine's unloaded 34 s), where a loaded machine
+  holds an arm's process back for longer than twice the tolerance around a stop
+  (measured here with six such graphs at once: 27-38 gaps of 80-334 ms in each arm's
+  stream per run). Since the recorder interpolates across a gap of up to 0.5 s, a
+  stop goes missing only in a longer one, which the recorder's warning measures.
 
 So the test asks for every row with all its stops (two missing at most over the run),
 step 0 (nothing learned) within 5 % of the harness, AS within 20 % (neurons) and
@@ -43,6 +48,8 @@ at most 4x the harness's (error), and RL within the harness's range over 20 seed
 widened by half. Each bound fails for a run that measures nothing, learns nothing or
 learns out of step badly; none is a speed target.
 """
+
+import signal
 
 from katana_sm.experiments.katana import make_config, run_seed
 import numpy as np
@@ -109,9 +116,14 @@ def test_the_real_time_graph_runs_to_its_end_and_every_stop_is_measured(realtime
     assert sorted(rows) == sorted((s, m) for s in EVALUATIONS for m in ('AS', 'DSM', 'RL'))
     assert all(r['stops'] == '8' and r['mean_m'] != '' for r in rows.values()), rows
     missing = sum(int(r['missing']) for r in rows.values())
-    print(f'real time: {missing} of {8 * len(rows)} stops missing, '
-          f"{realtime_run['wall_s']:.1f} s")
-    assert missing <= 2, rows
+    bridged = sum(int(r['bridged']) for r in rows.values())
+    print(f'real time: {missing} of {8 * len(rows)} stops missing, {bridged} measured across '
+          f"a gap in the hand stream, {realtime_run['wall_s']:.1f} s")
+    # The recorder's warnings say, for each missing stop, how far the samples around it were.
+    warnings = [line for line in realtime_run['logs']['metrics_recorder'].splitlines()
+                if 'missing: no hand sample' in line]
+    assert len(warnings) == missing, warnings
+    assert missing <= 2, warnings
 
 
 def test_real_time_learns_as_the_lock_step_harness_does_within_stated_bounds(
@@ -145,3 +157,39 @@ def test_real_time_rl_is_within_the_harness_distribution(realtime_run):
         row = rows[(step, 'RL')]
         assert row['neurons'] == '0'
         assert low <= float(row['mean_m']) <= high, (step, row, low, high)
+
+
+def hold_back(label, held_s, every_s):
+    """Return a meddler that stops node ``label``'s process for ``held_s`` every ``every_s``."""
+    def meddle(nodes, done):
+        node = next(n for n in nodes if n.spec.label == label)
+        while not done.wait(every_s - held_s):
+            node.signal(signal.SIGSTOP)
+            try:
+                done.wait(held_s)
+            finally:
+                node.signal(signal.SIGCONT)
+    return meddle
+
+
+@pytest.fixture(scope='module')
+def held_back_run(tmp_path_factory, loopback_node_domain):
+    # The DSM arm's process is held back 250 ms of every 300 (as a loaded machine
+    # does, longer and more often): half the stops fall in a gap of its hand stream
+    # with no sample within the recorder's 50 ms.
+    return run_paper_graph(tmp_path_factory.mktemp('graph_held'),
+                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML},
+                           timeout_s=300.0, meddle=hold_back('dsm/arm_sim', 0.25, 0.3))
+
+
+def test_a_stop_in_a_gap_of_a_held_back_arms_hand_stream_is_still_measured(held_back_run):
+    assert held_back_run['code'] == 0, held_back_run['logs']['reaching_task']
+    rows = rows_by_key(held_back_run)
+    assert sorted(rows) == sorted((s, m) for s in EVALUATIONS for m in ('AS', 'DSM', 'RL'))
+    dsm = [rows[(step, 'DSM')] for step in EVALUATIONS]
+    bridged = sum(int(r['bridged']) for r in dsm)
+    missing = sum(int(r['missing']) for r in rows.values())
+    print(f'held back: DSM {bridged} of {8 * len(dsm)} stops measured across a gap, '
+          f'{missing} missing in all')
+    assert all(r['missing'] == '0' and r['mean_m'] != '' for r in dsm), dsm
+    assert bridged >= 4, dsm
