@@ -159,11 +159,18 @@ def test_real_time_rl_is_within_the_harness_distribution(realtime_run):
         assert low <= float(row['mean_m']) <= high, (step, row, low, high)
 
 
-def hold_back(label, held_s, every_s):
-    """Return a meddler that stops node ``label``'s process for ``held_s`` every ``every_s``."""
+def hold_back(label, held_s, running_s, seed=0):
+    """
+    Return a meddler that stops node ``label``'s process for ``held_s`` again and again.
+
+    Between two holds the process runs for a time drawn uniformly from ``running_s``
+    (a seeded generator): a fixed period would lock onto the task's stops, which come
+    every 0.6 s, and put all of them, or none, in the gaps.
+    """
     def meddle(nodes, done):
+        rng = np.random.default_rng(seed)
         node = next(n for n in nodes if n.spec.label == label)
-        while not done.wait(every_s - held_s):
+        while not done.wait(rng.uniform(*running_s)):
             node.signal(signal.SIGSTOP)
             try:
                 done.wait(held_s)
@@ -172,14 +179,23 @@ def hold_back(label, held_s, every_s):
     return meddle
 
 
+HELD_BACK_YAML = """
+/metrics_recorder:
+  ros__parameters:
+    stop_tolerance_s: 0.02
+"""
+
+
 @pytest.fixture(scope='module')
 def held_back_run(tmp_path_factory, loopback_node_domain):
-    # The DSM arm's process is held back 250 ms of every 300 (as a loaded machine
-    # does, longer and more often): half the stops fall in a gap of its hand stream
-    # with no sample within the recorder's 50 ms.
+    # The DSM arm's process is held back 200 ms at a time, running 40-100 ms in
+    # between (as a loaded machine does, longer and more often): with the recorder's
+    # tolerance at one period (20 ms), 11-16 of DSM's 24 stops fall in a gap of its
+    # hand stream with no sample that near.
     return run_paper_graph(tmp_path_factory.mktemp('graph_held'),
-                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML},
-                           timeout_s=300.0, meddle=hold_back('dsm/arm_sim', 0.25, 0.3))
+                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML,
+                            'held_back.yaml': HELD_BACK_YAML},
+                           timeout_s=300.0, meddle=hold_back('dsm/arm_sim', 0.2, (0.04, 0.1)))
 
 
 def test_a_stop_in_a_gap_of_a_held_back_arms_hand_stream_is_still_measured(held_back_run):
@@ -192,4 +208,4 @@ def test_a_stop_in_a_gap_of_a_held_back_arms_hand_stream_is_still_measured(held_
     print(f'held back: DSM {bridged} of {8 * len(dsm)} stops measured across a gap, '
           f'{missing} missing in all')
     assert all(r['missing'] == '0' and r['mean_m'] != '' for r in dsm), dsm
-    assert bridged >= 4, dsm
+    assert bridged >= 6, dsm
