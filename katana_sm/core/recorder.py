@@ -138,60 +138,53 @@ class StopRecorder:
                               'target': np.asarray(target, dtype=float), 'eval': self._eval})
         self._resolve()
 
-    def nearest(self, arm, stamp_ns):
+    def _neighbours(self, arm, stamp_ns):
         """
-        Return ``(stamp, settled)``: ``arm``'s sample nearest ``stamp_ns``, within the tolerance.
+        Return ``(before, after)``: ``arm``'s samples on either side of ``stamp_ns``.
 
-        ``stamp`` is None when no sample received so far lies within the tolerance; of two
-        as near, the earlier. ``settled`` says that no later sample can be nearer (one at
-        or after ``stamp_ns`` has arrived).
+        ``before`` is the last received before the stamp, ``after`` the first at or after
+        it (so no later sample can be nearer once it has arrived); None where there is none.
         """
         stamps = self._stamps[arm]
         i = bisect.bisect_left(stamps, stamp_ns)
-        near = [s for s in stamps[max(0, i - 1):i + 1] if abs(s - stamp_ns) <= self.tolerance_ns]
-        best = min(near, key=lambda s: (abs(s - stamp_ns), s)) if near else None
-        return best, i < len(stamps)
+        return stamps[i - 1] if i > 0 else None, stamps[i] if i < len(stamps) else None
+
+    def _hand_at(self, arm, stamp_ns, before, after):
+        """
+        Return ``(hand, bridged)``: ``arm``'s hand at ``stamp_ns`` from its neighbours.
+
+        The neighbour nearer the stamp if it lies within the tolerance (of two as near,
+        the earlier); otherwise the hand interpolated between them if they are at most
+        ``max_gap_s`` apart (``bridged``); otherwise None.
+        """
+        near = [t for t in (before, after)
+                if t is not None and abs(t - stamp_ns) <= self.tolerance_ns]
+        if near:
+            return self._hands[arm][min(near, key=lambda t: (abs(t - stamp_ns), t))], False
+        if before is None or after is None or after - before > self.max_gap_ns:
+            return None, False
+        w = (stamp_ns - before) / (after - before)
+        return (1.0 - w) * self._hands[arm][before] + w * self._hands[arm][after], True
 
     def _measure(self, stop, arm, final):
         """Measure ``stop`` on ``arm`` if its sample is settled (or ``final``); return if done."""
-        stamp, settled = self.nearest(arm, stop['stamp'])
+        stamp = stop['stamp']
+        before, after = self._neighbours(arm, stamp)
         given_up = self._newest is not None and \
-            self._newest > stop['stamp'] + self.tolerance_ns + int(SETTLE_S * 1e9)
-        if not (settled or final or given_up):
+            self._newest > stamp + self.tolerance_ns + int(SETTLE_S * 1e9)
+        if not (after is not None or final or given_up):
             return False
         ev = stop['eval']
-        if stamp is not None:
-            hand = self._hands[arm][stamp]
+        hand, bridged = self._hand_at(arm, stamp, before, after)
+        if hand is None:
+            ev['gaps'][arm].append((stop['index'],
+                                    None if before is None else (stamp - before) * 1e-9,
+                                    None if after is None else (after - stamp) * 1e-9))
         else:
-            hand, before, after = self._bridge(arm, stop['stamp'])
-            if hand is not None:
-                ev['bridged'][arm] += 1
-            else:
-                ev['gaps'][arm].append((stop['index'], before, after))
-        if hand is not None:
             ev['errors'][arm][stop['index']] = float(np.linalg.norm(hand - stop['target']))
+            ev['bridged'][arm] += bridged
         stop['done'].add(arm)
         return True
-
-    def _bridge(self, arm, stamp_ns):
-        """
-        Return ``(hand, before_s, after_s)``: ``arm``'s hand interpolated at ``stamp_ns``.
-
-        ``hand`` is None unless samples on either side lie at most ``max_gap_s`` apart;
-        ``before_s`` and ``after_s`` are their distances (s) to the stamp, None for a
-        side with no sample.
-        """
-        stamps = self._stamps[arm]
-        i = bisect.bisect_left(stamps, stamp_ns)
-        before = stamps[i - 1] if i > 0 else None
-        after = stamps[i] if i < len(stamps) else None
-        distances = (None if before is None else (stamp_ns - before) * 1e-9,
-                     None if after is None else (after - stamp_ns) * 1e-9)
-        if before is None or after is None or after - before > self.max_gap_ns:
-            return (None,) + distances
-        w = (stamp_ns - before) / (after - before)
-        hand = (1.0 - w) * self._hands[arm][before] + w * self._hands[arm][after]
-        return (hand,) + distances
 
     def _resolve(self, final=False):
         still = []
