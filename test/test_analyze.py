@@ -158,6 +158,16 @@ def test_the_summary_has_reproduces_form_with_before_after_and_final(tmp_path, r
     assert summary['files']
 
 
+def test_the_lost_distance_is_a_parameter_of_the_analysis(tmp_path, run):
+    messages, expected = run
+    bag = write_bag(tmp_path / 'bag', messages)
+    errors = by_key(expected)[(200, True, 'DSM')]['errors_m']
+    lost_m = float(np.median(errors))
+    written = analyze(bag, tmp_path / 'out', lost_m=lost_m, figures=False)
+    assert written['config']['eval']['lost_m'] == lost_m
+    assert written['models']['DSM']['lost_final']['mean'] == sum(e > lost_m for e in errors)
+
+
 def test_a_bag_from_another_recorder_without_type_hashes_and_compressed_chunks_is_read(
         tmp_path, run):
     messages, _ = run

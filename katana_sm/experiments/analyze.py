@@ -225,18 +225,16 @@ def replay(bag, hands, store=None, tolerance_s=DEFAULT_TOLERANCE_S,
 # -- the summary, in reproduce's form -------------------------------------------------------------
 
 
-def _stats(errors, within_m):
+def _stats(errors, within_m, lost_m):
     """Return an evaluation's statistics, ``lost`` as a count of its stops (as reproduce's)."""
-    from katana_sm.core.protocol import EvalConfig
-
     if not len(errors):
         return {'mean': None, 'median': None, 'p90': None, 'within': None, 'lost': None}
-    stats = error_stats(errors, within_m, EvalConfig().lost_m)
+    stats = error_stats(errors, within_m, lost_m)
     stats['lost'] = int(round(stats['lost'] * len(errors)))
     return stats
 
 
-def run_summary(rows, within_m, recovery_factor):
+def run_summary(rows, within_m, recovery_factor, lost_m):
     """
     Return the headline numbers per model, as ``katana.seed_summary`` does for a seed.
 
@@ -254,7 +252,7 @@ def run_summary(rows, within_m, recovery_factor):
         final = evs[-1]
         row = {}
         for phase, ev in (('before_tool', before), ('after_tool', after), ('final', final)):
-            stats = _stats(ev['errors_m'] if ev is not None else [], within_m)
+            stats = _stats(ev['errors_m'] if ev is not None else [], within_m, lost_m)
             row[f'error_{phase}_m'] = stats['mean']
             row[f'median_{phase}_m'] = stats['median']
             row[f'p90_{phase}_m'] = stats['p90']
@@ -274,11 +272,11 @@ def run_summary(rows, within_m, recovery_factor):
     return out
 
 
-def summarise(rows, bag, arms, within_m, recovery_factor, warnings, wall_time_s):
+def summarise(rows, bag, arms, within_m, recovery_factor, lost_m, warnings, wall_time_s):
     """Return ``summary.json``'s content: ``reproduce``'s keys, for the one run in the bag."""
     from katana_sm.experiments.katana_figures import SUMMARY_KEYS
 
-    per_run = run_summary(rows, within_m, recovery_factor)
+    per_run = run_summary(rows, within_m, recovery_factor, lost_m)
     models = {}
     for name, values in per_run.items():
         models[name] = {key: mean_spread([values[key]]) for key in SUMMARY_KEYS}
@@ -299,7 +297,8 @@ def summarise(rows, bag, arms, within_m, recovery_factor, warnings, wall_time_s)
         'target_scale': [],
         'babbling_blocked_steps': [],
         'config': {'arms': list(arms),
-                   'eval': {'within_m': within_m, 'recovery_factor': recovery_factor},
+                   'eval': {'within_m': within_m, 'recovery_factor': recovery_factor,
+                            'lost_m': lost_m},
                    'tool': {'at_step': tooled[0] if tooled else None}},
         'evaluations': [{k: r[k] for k in CSV_FIELDS + ('errors_m',)} for r in rows],
         'messages': {name: t.count for name, t in sorted(bag.topics.items())},
@@ -421,7 +420,7 @@ def write_figures(rows, out_dir, tool_step):
     return paths
 
 
-def analyze(bag, out_dir, arms=None, within_m=None, recovery_factor=None,
+def analyze(bag, out_dir, arms=None, within_m=None, recovery_factor=None, lost_m=None,
             figures=True, hand=HAND_TOPIC, tolerance_s=DEFAULT_TOLERANCE_S,
             max_gap_s=DEFAULT_MAX_GAP_S, view_stop=-1):
     """
@@ -432,6 +431,8 @@ def analyze(bag, out_dir, arms=None, within_m=None, recovery_factor=None,
         :func:`bag_arms`).
     :param within_m: the distance that counts as reached (default: the harness's 5 mm).
     :param recovery_factor: recovery threshold (default: the harness's 1.5).
+    :param lost_m: the distance beyond which a stop counts as lost (default: the
+        harness's ``eval.lost_m``, 50 mm).
     :param figures: also write figures 7a, 7b, 8a, 8b and, when the bag has the
         controllers' markers, the viewer's pictures
         (:mod:`katana_sm.experiments.view_figures`: one per evaluation, and the coverage).
@@ -455,6 +456,7 @@ def analyze(bag, out_dir, arms=None, within_m=None, recovery_factor=None,
     within_m = defaults.within_m if within_m is None else float(within_m)
     recovery_factor = defaults.recovery_factor if recovery_factor is None \
         else float(recovery_factor)
+    lost_m = defaults.lost_m if lost_m is None else float(lost_m)
     store = _typestore()
     with open_bag(bag) as opened:
         if arms is None:
@@ -471,7 +473,7 @@ def analyze(bag, out_dir, arms=None, within_m=None, recovery_factor=None,
             raise AnalysisError(f'{opened.path}: no complete evaluation in the bag (no start '
                                 f'and end events on {EVENTS_TOPIC})'
                                 + (f'; {"; ".join(warnings)}' if warnings else ''))
-        summary = summarise(rows, opened, arms, within_m, recovery_factor, warnings,
+        summary = summarise(rows, opened, arms, within_m, recovery_factor, lost_m, warnings,
                             time.perf_counter() - started)
         summary['config']['hand_topics'] = dict(hands)
         summary['config']['stop_tolerance_s'] = float(tolerance_s)
