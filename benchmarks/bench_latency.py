@@ -245,7 +245,8 @@ def _joint_state(theta):
     return msg
 
 
-def _stop(process):
+def stop_process(process):
+    """Stop a node process group with SIGINT, killing it after 30 s."""
     try:
         os.killpg(process.pid, signal.SIGINT)
         process.wait(timeout=30)
@@ -269,7 +270,7 @@ def measure_raw(env, seconds, log, priority=0):
         return side.paced_ms(lambda: ping.publish(_joint_state(theta)), seconds)
     finally:
         side.close()
-        _stop(echo)
+        stop_process(echo)
         set_thread_priority(0)
 
 
@@ -318,7 +319,7 @@ def measure_node(spec, env, seconds, log, reach=False, priority=0):
                              prepare if reach else None)
     finally:
         side.close()
-        _stop(node)
+        stop_process(node)
         set_thread_priority(0)
 
 

@@ -32,13 +32,12 @@ Where rclpy cannot be imported the module says so in one row and measures nothin
 """
 
 import os
-import signal
 import subprocess
 import sys
 import tempfile
 import time
 
-from benchmarks.bench_latency import child_env, NAMESPACE, Side
+from benchmarks.bench_latency import child_env, NAMESPACE, Side, stop_process
 from katana_sm.ros import dds_config, interface
 from katana_sm.ros.launcher import NodeSpec
 import numpy as np
@@ -67,15 +66,6 @@ def _row(case, value, unit='s', baseline=None, target=None):
             'baseline': baseline, 'target': target}
 
 
-def _stop(process):
-    try:
-        os.killpg(process.pid, signal.SIGINT)
-        process.wait(timeout=30)
-    except (ProcessLookupError, subprocess.TimeoutExpired):
-        process.kill()
-        process.wait()
-
-
 def measure_startup(command, env, log, repeat=3):
     """Time from starting ``command`` to its first joint_states here (s), ``repeat`` times."""
     from sensor_msgs.msg import JointState
@@ -91,7 +81,7 @@ def measure_startup(command, env, log, repeat=3):
                 side.executor.spin_once(timeout_sec=0.05)
             if side.answered.is_set():
                 times.append(time.perf_counter() - started)
-            _stop(node)
+            stop_process(node)
         finally:
             side.close()
     return np.array(times)
