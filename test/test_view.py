@@ -78,6 +78,28 @@ def test_a_stop_is_shown_with_the_first_sample_at_or_after_its_stamp():
     assert len(paths['hand_path'].points) == 3 and len(paths['target_path'].points) == 3
 
 
+def test_a_stop_just_before_the_end_is_measured_by_the_last_sample_within_the_tolerance():
+    view = scene()
+    view.start(step=200, tool=False, n_stops=3)
+    arm = view.arm
+    target = np.array([0.3, 0.0, 0.5])
+    last = MID + 0.02
+    view.sample(MID, arm.forward(MID), 100_000_000, target)
+    view.sample(last, arm.forward(last), 200_000_000, target)
+    # The task's end follows its last stops before a sample after them comes.
+    assert view.stop(0, 230_000_000, target) == []
+    assert view.stop(1, 200_000_000 + 60_000_000, target) == []
+    done = view.settle(tolerance_s=0.05)
+    assert [s.index for s in done] == [0] and done[0].sample_ns == 200_000_000
+    assert done[0].error_m == pytest.approx(np.linalg.norm(arm.forward(last) - target),
+                                            abs=1e-12)
+    assert [s.index for s in view.stops] == [0]
+    view.end()
+    # The stop 60 ms after the last sample is beyond the tolerance: counted, not drawn.
+    assert view.unresolved == 1
+    assert view.settle() == []
+
+
 def test_the_tool_phase_lengthens_the_arm_drawn():
     view = scene()
     view.sample(MID, [0, 0, 0], 1)

@@ -48,6 +48,7 @@ import math
 import typing
 
 from katana_sm.core.config import check, check_range
+from katana_sm.core.recorder import DEFAULT_TOLERANCE_S
 import numpy as np
 
 #: The fixed frame every marker is drawn in.
@@ -379,11 +380,38 @@ class ArmScene:
         self._pending = waiting
         return done
 
+    def settle(self, tolerance_s=DEFAULT_TOLERANCE_S):
+        """
+        Resolve the stops still waiting with the last sample, if it is within ``tolerance_s``.
+
+        The task's ``end`` event follows its last ``stop`` at once, often before a sample
+        at or after that stop's stamp: the last sample before it then measures the stop, as
+        the metrics recorder measures it (the nearest sample within its tolerance).
+        :return: the :class:`StopView` list so finished, in stop order.
+        """
+        if self.evaluation is None or not self._stamps:
+            return []
+        theta, hand, _ = self._samples[-1]
+        last = self._stamps[-1]
+        tolerance_ns = int(round(float(tolerance_s) * 1e9))
+        done, waiting = [], []
+        for index, stamp, target in self._pending:
+            if abs(stamp - last) > tolerance_ns:
+                waiting.append((index, stamp, target))
+                continue
+            view = StopView(index, stamp, last, target, hand, theta,
+                            float(np.linalg.norm(hand - target)))
+            self.stops.append(view)
+            done.append(view)
+        self._pending = waiting
+        return done
+
     def end(self):
         """
         End the evaluation (the ``end`` event): return its paths' shapes, or ``[]``.
 
-        Stops no sample came for are counted in :attr:`unresolved`.
+        Stops no sample came for are counted in :attr:`unresolved` (call :meth:`settle`
+        first to measure those the last sample is near enough).
         """
         if self.evaluation is None:
             return []

@@ -370,6 +370,7 @@ class ControllerNode(Node):
                 self._publish_stops(self.view.stop(int(event['index']),
                                                    int(event['stamp_ns']), target))
             elif kind == 'end':
+                self._publish_stops(self.view.settle())
                 self._publish_markers(self.view.end() + self.view.live_shapes())
         except (KeyError, ValueError) as err:
             self._drop('/experiment/events', f'{event}: {err}')
