@@ -15,22 +15,11 @@
 """
 Record ROS 2 topics into a rosbag2 bag through rclpy: ``ros2 bag record`` from the wheels.
 
-:class:`BagRecorder` is an rclpy node in a context of its own (loopback unless opted
-out, see :mod:`katana_sm.ros.dds_config`). It subscribes with ``raw=True`` to each
-topic asked for (every non-hidden one by default) whose type can be imported here
-(rclpy 7.1.6 has no generic subscription; the others are named in a warning), so it
-stores the CDR as the publisher's middleware sent it. It writes, with ``rosbags``,
-what Jazzy's recorder writes: metadata version 9, each publisher's QoS as rmw reports
-it and the announced RIHS01 type hash (in ``metadata.yaml`` and each MCAP channel),
-the receive time as timestamp. Subscriptions are keep-all, reliable unless a
-publisher is best effort (transient-local when all are); the messages of one wake-up
-are written in their publishers' stamp order; completed data reaches the disk every
-``flush_s``; SIGINT and SIGTERM close the bag cleanly. docs/middleware.md, "Recording
-bags", says more.
-
-Command line (what ``katana-sm record`` runs)::
-
-    python -m katana_sm.ros.bag -o BAG [--storage mcap|sqlite3] [TOPIC ...]
+:class:`BagRecorder` is an rclpy node in a context of its own (loopback unless opted out)
+that subscribes with ``raw=True`` to every topic asked for whose type is installed, and
+writes with ``rosbags`` what Jazzy's recorder writes (docs/middleware.md, "Recording
+bags"). ``python -m katana_sm.ros.bag -o BAG [--storage mcap|sqlite3] [TOPIC ...]`` is
+what ``katana-sm record`` runs.
 """
 
 import argparse
@@ -45,25 +34,13 @@ import time
 from katana_sm.ros import dds_config
 from katana_sm.ros.bag_read import BagError
 
-#: Storage plugins, the first is the default (as on Jazzy).
-STORAGES = ('mcap', 'sqlite3')
-#: The rosbag2 metadata version Jazzy writes.
-BAG_VERSION = 9
+STORAGES = ('mcap', 'sqlite3')  # the first is the default, as on Jazzy
+BAG_VERSION = 9  # the metadata version Jazzy writes
 _NS = 1_000_000_000
 #: RMW_DURATION_INFINITE split into sec/nsec, as rosbag2 writes an infinite duration.
 _INFINITE_NS = 9223372036 * _NS + 854775807
-#: At most this many callbacks are run per wake-up before the batch is written.
-_BATCH = 4096
-#: How long closing goes on taking what arrives before it closes the bag (s).
-CLOSE_DRAIN_S = 1.0
-
-
-def _typestore():
-    from rosbags.typesys import get_typestore, Stores
-    return get_typestore(Stores.ROS2_JAZZY)
-
-
-# -- what Jazzy writes about a publisher ----------------------------------------------------------
+_BATCH = 4096  # callbacks run per wake-up at the most before the batch is written
+CLOSE_DRAIN_S = 1.0  # how long closing goes on taking what arrives (s)
 
 
 def _duration(duration):
@@ -74,12 +51,7 @@ def _duration(duration):
 
 
 def offered_qos(profile):
-    """
-    Return an rclpy QoS profile (a discovered publisher's) as rosbags' ``Qos``.
-
-    :param profile: :class:`rclpy.qos.QoSProfile`, as ``get_publishers_info_by_topic``
-        reports it.
-    """
+    """Return an rclpy QoS profile (a discovered publisher's) as rosbags' ``Qos``."""
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                     QosReliability)
 
@@ -95,34 +67,22 @@ def offered_qos(profile):
                bool(profile.avoid_ros_namespace_conventions))
 
 
-# -- the writer: rosbags, plus the MCAP channel key Jazzy adds ----------------------------------
-
-
 def _writer_class():
     """Return a rosbags ``Writer`` whose MCAP channels also carry ``topic_type_hash``."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    try:
-        from rosbags.rosbag2 import storage_mcap as mcap
-        base, write_string, write_channel = mcap.McapWriter, mcap.write_string, mcap.write_channel
-        channel_type = mcap.Channel
-    except (ImportError, AttributeError):
-        return Writer
+    from rosbags.rosbag2 import StoragePlugin, storage_mcap as mcap, Writer
 
-    class JazzyMcapWriter(base):
-        """rosbags' MCAP writer with Jazzy's channel metadata (QoS and type hash)."""
-
+    class JazzyMcapWriter(mcap.McapWriter):
         def add_connection(self, connection, offered_qos_profiles):
             metadata = io.BytesIO()
-            write_string(metadata, 'offered_qos_profiles')
-            write_string(metadata, offered_qos_profiles)
-            write_string(metadata, 'topic_type_hash')
-            write_string(metadata, connection.digest)
-            self.channels.append(channel_type(connection.id, connection.msgtype,
+            for text in ('offered_qos_profiles', offered_qos_profiles,
+                         'topic_type_hash', connection.digest):
+                mcap.write_string(metadata, text)
+            self.channels.append(mcap.Channel(connection.id, connection.msgtype,
                                               connection.topic,
                                               connection.ext.serialization_format,
                                               metadata.getvalue()))
             self.channel_stats[connection.id] = 0
-            write_channel(self.chunk.bio, self.channels[-1], self.schemas)
+            mcap.write_channel(self.chunk.bio, self.channels[-1], self.schemas)
 
     class JazzyWriter(Writer):
         STORAGE_PLUGINS = dict(Writer.STORAGE_PLUGINS)
@@ -132,7 +92,7 @@ def _writer_class():
 
 
 def _flush(writer):
-    """Put what the writer holds on disk (close the MCAP chunk, commit SQLite)."""
+    # Put what the writer holds on disk (close the MCAP chunk, commit SQLite).
     storage = writer.storage
     if storage is None:
         return
@@ -145,11 +105,8 @@ def _flush(writer):
         storage.conn.commit()
 
 
-# -- the recorder ------------------------------------------------------------------------------
-
-
 class _Topic:
-    """One recorded topic: its subscription, its bag connection (made at the first message)."""
+    # One recorded topic; its bag connection is made at its first message.
 
     def __init__(self, name, ros_type):
         self.name = name
@@ -160,11 +117,7 @@ class _Topic:
 
 
 def normalize_topic(name):
-    """
-    Return the absolute form of a topic given on the command line (``a/b`` -> ``/a/b``).
-
-    :raises BagError: for a name that is not a valid ROS topic name.
-    """
+    """Return the absolute form of a topic name (``a/b`` -> ``/a/b``); BagError if invalid."""
     text = str(name)
     full = text if text.startswith('/') else '/' + text
     tokens = full[1:].split('/')
@@ -176,13 +129,7 @@ def normalize_topic(name):
 
 
 def recording_qos(offers):
-    """
-    Return the QoS a topic is recorded with, from its publishers' (rclpy profiles).
-
-    Keep-all; reliable unless a publisher is best effort (a reliable reader matches no
-    best-effort writer); transient-local when every publisher is (a latched message is
-    then recorded too).
-    """
+    """Return keep-all QoS, reliable unless a publisher is best effort, latched if all are."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     reliable = all(q.reliability != ReliabilityPolicy.BEST_EFFORT for q in offers)
@@ -196,20 +143,14 @@ def recording_qos(offers):
 
 class BagRecorder:
     """
-    Record ROS 2 topics into a new rosbag2 bag, through an rclpy node of its own.
+    Record ROS 2 topics into a new rosbag2 bag ``output``, through an rclpy node of its own.
 
-    :param output: the bag directory to create (it must not exist).
-    :param topics: topic names to record; empty: every non-hidden topic that appears.
-    :param storage: ``'mcap'`` (default) or ``'sqlite3'``.
-    :param domain_id: DDS domain (default ``ROS_DOMAIN_ID``).
-    :param log: where progress and warnings go (default stderr).
-    :param progress_s: period of the ``recorded N messages`` lines (0: none).
-    :param flush_s: how often completed data is put on disk.
-    :param discovery_s: how often the graph is looked at for new topics.
-    :raises BagError: for a bad storage name, a bad topic name or an existing ``output``.
+    :param topics: names to record; empty: every non-hidden topic that appears.
+    :param progress_s: period of the ``recorded N messages`` lines (0: none); ``flush_s``:
+        how often data reaches the disk; ``discovery_s``: how often the graph is looked at.
 
-    Use :meth:`run` (until :meth:`request_stop`, SIGINT or SIGTERM) or, around other
-    work, ``with recorder.running(): ...`` (a background thread).
+    :meth:`run` records until :meth:`request_stop`, SIGINT or SIGTERM; ``with
+    recorder.running():`` records in a background thread.
     """
 
     def __init__(self, output, topics=(), storage='mcap', domain_id=None, log=None,
@@ -243,8 +184,6 @@ class BagRecorder:
         self._lost = 0
         self._last_stamp = 0
 
-    # -- life cycle ----------------------------------------------------------------------------
-
     def start(self):
         """Join the domain and create the bag; safe to call twice."""
         if self._writer is not None:
@@ -258,6 +197,7 @@ class BagRecorder:
         from rclpy.node import Node
         from rclpy.signals import SignalHandlerOptions
         from rosbags.rosbag2 import StoragePlugin
+        from rosbags.typesys import get_typestore, Stores
 
         plugin = StoragePlugin.MCAP if self.storage == 'mcap' else StoragePlugin.SQLITE3
         try:
@@ -274,7 +214,7 @@ class BagRecorder:
                           start_parameter_services=False, enable_rosout=False)
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
-        self._store = _typestore()
+        self._store = get_typestore(Stores.ROS2_JAZZY)
         self._writer = writer
         now = time.monotonic()
         self._next_progress = now + self.progress_s
@@ -290,12 +230,7 @@ class BagRecorder:
             executor.wake()
 
     def run(self, handle_signals=True):
-        """
-        Record until :meth:`request_stop` (or SIGINT/SIGTERM), then close the bag.
-
-        :param handle_signals: install SIGINT/SIGTERM handlers (main thread only).
-        :return: :meth:`stats`.
-        """
+        """Record until :meth:`request_stop` (or SIGINT/SIGTERM), close the bag; return stats."""
         self.start()
         previous = {}
         if handle_signals and threading.current_thread() is threading.main_thread():
@@ -357,8 +292,7 @@ class BagRecorder:
         self._closed = True
         try:
             self._discover()
-            # What has arrived, within a bound: a publisher that goes on sending as fast
-            # as the recorder takes would otherwise keep the bag open for ever.
+            # What has arrived, within a bound (a publisher may never stop sending).
             end = time.monotonic() + CLOSE_DRAIN_S
             while self._take(0.05) and time.monotonic() < end:
                 pass
@@ -389,8 +323,6 @@ class BagRecorder:
         return {'messages': self.messages, 'output': self.output, 'storage': self.storage,
                 'topics': {name: t.count for name, t in sorted(self.topics.items())},
                 'warnings': list(self.warnings)}
-
-    # -- one wake-up -----------------------------------------------------------------------------
 
     def spin_once(self, timeout_s=0.1):
         """Wait for messages (at most ``timeout_s``), then record what is there."""
@@ -461,8 +393,8 @@ class BagRecorder:
 
         def on_message(data, info):
             keep(data, info)
-            # Take what else waits on this subscription now: the executor would rebuild
-            # its wait set for each one (about 3k messages/s here instead of tens of k).
+            # Take what else waits now: the executor rebuilds its wait set for each message
+            # (about 3k messages/s here instead of tens of k).
             subscription = topic.subscription
             with subscription.handle:
                 for _ in range(_BATCH):
@@ -499,7 +431,7 @@ class BagRecorder:
             self.messages += 1
 
     def _connect(self, topic):
-        """Add the topic to the bag with the QoS and type hash of its publishers."""
+        # Add the topic to the bag with the QoS and type hash of its publishers.
         infos = self._node.get_publishers_info_by_topic(topic.name)
         profiles = [offered_qos(info.qos_profile) for info in infos]
         announced = {str(info.topic_type_hash) for info in infos} - {'INVALID'}
@@ -534,21 +466,10 @@ class BagRecorder:
         self._say('warning: ' + text)
 
 
-# -- a recorder beside a node graph --------------------------------------------------------------
-
-
 def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwargs):
     """
-    Run a node graph (:func:`katana_sm.ros.launcher.run_graph`) and record it to a bag.
-
-    The recorder runs in this process: it joins the domain before the first node starts
-    and closes the bag after the last one has stopped, so it loses nothing the nodes
-    published once they had discovered it.
-
-    :param env: the graph's extra environment; its ``ROS_DOMAIN_ID`` and
-        ``KATANA_SM_DDS_RANGE`` apply to the recorder too.
-    :param run_kwargs: passed to ``run_graph`` (``until``, ``timeout_s``, ...).
-    :return: ``(exit code of run_graph, recorder stats)``.
+    Run a node graph (``launcher.run_graph``) with a recorder here, from before the first
+    node starts to after the last stops; return ``(its exit code, recorder stats)``.
     """
     from katana_sm.ros.launcher import run_graph
 
@@ -560,9 +481,6 @@ def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwarg
     with recorder.running():
         code = run_graph(specs, env=env, **run_kwargs)
     return code, recorder.stats()
-
-
-# -- command line ---------------------------------------------------------------------------------
 
 
 def add_record_arguments(parser):

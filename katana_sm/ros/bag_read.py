@@ -15,23 +15,18 @@
 """
 Read a rosbag2 bag, ours or one ``ros2 bag record`` wrote, and survive a damaged one.
 
-:func:`open_bag` takes a bag directory (``metadata.yaml`` beside ``.mcap`` or ``.db3``
-files) or one storage file. It reads with ``rosbags`` first. When that fails (a
-recorder killed before it closed the bag leaves no ``metadata.yaml`` and an MCAP file
-without its summary; a copy cut short ends inside a record), it falls back to reading
-the storage files from their start and keeps every complete message, with a warning in
-:attr:`Bag.warnings` saying what was lost: MCAP with ``mcap``'s stream reader (plus our
-own reading of the one chunk a cut ends inside, which no library reads), SQLite with
-the standard library, read-only. What cannot be read at all raises :class:`BagError`
-naming the file and the reason.
-
-Only ``rosbags`` and ``mcap`` are needed here (no ROS, no DDS): analysis runs anywhere.
+:func:`open_bag` takes a bag directory or one ``.mcap`` or ``.db3`` file and reads it
+with ``rosbags``. What rosbags cannot read (no ``metadata.yaml``, an MCAP file without
+its summary or cut inside a record) is read file by file: SQLite with rosbags, MCAP from
+its start with ``mcap``'s stream reader, and the chunk a cut falls in by our own framing;
+every complete message is kept and :attr:`Bag.warnings` says what was lost
+(docs/middleware.md, "Recording bags"). What cannot be read raises :class:`BagError`.
+Only ``rosbags`` and ``mcap`` are needed (no ROS): analysis runs anywhere.
 """
 
 import dataclasses
 import io
 import os
-import sqlite3
 import struct
 
 import yaml
@@ -47,16 +42,7 @@ class BagError(RuntimeError):
 
 @dataclasses.dataclass
 class BagTopic:
-    """
-    One topic of a bag.
-
-    :param name: e.g. ``'/experiment/events'``.
-    :param msgtype: e.g. ``'diagnostic_msgs/msg/DiagnosticArray'``.
-    :param type_hash: its ``RIHS01_...`` hash, ``''`` when the bag has none (Humble).
-    :param count: messages read (or announced by the metadata).
-    :param serialization_format: ``'cdr'`` for ROS 2.
-    :param offered_qos_profiles: the publishers' QoS as the bag stores them.
-    """
+    """One topic of a bag (``type_hash`` ``''`` when the bag has none, as Humble's)."""
 
     name: str
     msgtype: str
@@ -67,11 +53,7 @@ class BagTopic:
 
 
 class Bag:
-    """
-    An open bag: its topics, its messages in receive-time order, what went wrong.
-
-    Use :func:`open_bag`; close with :meth:`close` or a ``with`` block.
-    """
+    """An open bag (:func:`open_bag`): topics, messages by receive time, warnings."""
 
     def __init__(self, path, storage, topics, messages, warnings, closer=None):
         self.path = str(path)
@@ -82,24 +64,13 @@ class Bag:
         self._closer = closer
 
     def messages(self, topics=None):
-        """
-        Yield ``(topic, log_time_ns, cdr_bytes)`` in receive-time order.
-
-        :param topics: names to keep (default all).
-
-        A read error part-way (a damaged chunk) ends the iteration early and adds a
-        warning to :attr:`warnings` instead of raising.
-        """
-        wanted = None if topics is None else set(topics)
+        """Yield ``(topic, log_time_ns, cdr_bytes)``; a read error ends it with a warning."""
         count = 0
         try:
-            for topic, stamp, data in self._messages(wanted):
+            for message in self._messages(None if topics is None else set(topics)):
                 count += 1
-                yield topic, stamp, data
-        except (BagError, OSError, ValueError, KeyError, struct.error, EOFError,
-                sqlite3.Error) as err:
-            self.warnings.append(f'{self.path}: reading stopped after {count} messages: {err}')
-        except Exception as err:  # rosbags' ReaderError and decompressors' own errors
+                yield message
+        except Exception as err:  # rosbags' ReaderError, decompressors' own errors, ...
             self.warnings.append(f'{self.path}: reading stopped after {count} messages: '
                                  f'{type(err).__name__}: {err}')
 
@@ -116,12 +87,7 @@ class Bag:
 
 
 def open_bag(path):
-    """
-    Open a rosbag2 bag (directory, ``.mcap`` or ``.db3`` file) for reading.
-
-    :return: a :class:`Bag`; what was damaged or lost is in its ``warnings``.
-    :raises BagError: if ``path`` does not exist or holds nothing readable as a bag.
-    """
+    """Open a rosbag2 bag (directory, ``.mcap`` or ``.db3``); BagError if nothing is readable."""
     path = os.fspath(path)
     if not os.path.exists(path):
         raise BagError(f'{path}: no such bag (neither a directory nor a file)')
@@ -134,9 +100,6 @@ def open_bag(path):
     return _open_by_scanning(path, reason)
 
 
-# -- rosbags, the normal way ------------------------------------------------------------------
-
-
 def _open_with_rosbags(path):
     from rosbags.rosbag2 import Reader
     from rosbags.rosbag2.metadata import dump_qos_v9
@@ -146,7 +109,6 @@ def _open_with_rosbags(path):
     try:
         topics = {}
         for conn in reader.connections:
-            ext = conn.ext
             found = topics.get(conn.topic)
             if found is not None and found.msgtype != conn.msgtype:
                 raise BagError(f'{path}: topic {conn.topic} has two types in the bag, '
@@ -154,8 +116,8 @@ def _open_with_rosbags(path):
             if found is None:
                 topics[conn.topic] = BagTopic(
                     conn.topic, conn.msgtype, conn.digest or '', conn.msgcount,
-                    getattr(ext, 'serialization_format', 'cdr'),
-                    dump_qos_v9(list(getattr(ext, 'offered_qos_profiles', []))))
+                    getattr(conn.ext, 'serialization_format', 'cdr'),
+                    dump_qos_v9(list(getattr(conn.ext, 'offered_qos_profiles', []))))
             else:
                 found.count += conn.msgcount
         storage = _storage_identifier(path)
@@ -165,10 +127,9 @@ def _open_with_rosbags(path):
 
     def messages(wanted):
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
-        if not conns:
-            return
-        for conn, stamp, data in reader.messages(connections=conns):
-            yield conn.topic, stamp, bytes(data)
+        if conns:
+            for conn, stamp, data in reader.messages(connections=conns):
+                yield conn.topic, stamp, bytes(data)
 
     return Bag(path, storage, topics, messages, [], reader.close)
 
@@ -184,33 +145,32 @@ def _storage_identifier(path):
         return ''
 
 
-# -- scanning what is left ----------------------------------------------------------------------
-
-
-def _storage_files(path):
-    if os.path.isfile(path):
-        return [path]
-    names = sorted(n for n in os.listdir(path) if n.endswith(('.mcap', '.db3')))
-    return [os.path.join(path, n) for n in names]
+def _read_sqlite3(file):
+    """Return ``(topics, messages, None)`` of one SQLite file, read by rosbags (immutable)."""
+    try:
+        with _open_with_rosbags(file) as bag:
+            return bag.topics, list(bag._messages(None)), None
+    except BagError:
+        raise
+    except Exception as err:
+        raise BagError(f'{file}: not a readable SQLite bag ({type(err).__name__}: '
+                       f'{err})') from None
 
 
 def _open_by_scanning(path, reason):
-    files = _storage_files(path)
+    files = ([path] if os.path.isfile(path) else
+             [os.path.join(path, n) for n in sorted(os.listdir(path))
+              if n.endswith(('.mcap', '.db3'))])
     if not files:
         raise BagError(f'{path}: not a rosbag2 bag: no readable metadata.yaml and no .mcap '
                        f'or .db3 file ({reason})')
-    topics = {}
-    messages = []
+    topics, messages, kinds = {}, [], set()
     warnings = [f'{path}: not readable as a complete bag ({reason}); scanned its storage '
                 'files instead']
-    kinds = set()
     for file in files:
-        if file.endswith('.db3'):
-            kinds.add('sqlite3')
-            file_topics, file_messages, problem = _scan_sqlite3(file)
-        else:
-            kinds.add('mcap')
-            file_topics, file_messages, problem = _scan_mcap(file)
+        sqlite = file.endswith('.db3')
+        kinds.add('sqlite3' if sqlite else 'mcap')
+        file_topics, file_messages, problem = (_read_sqlite3 if sqlite else _scan_mcap)(file)
         if problem:
             warnings.append(f'{file}: {problem}; kept the {len(file_messages)} complete '
                             'messages before it')
@@ -222,41 +182,27 @@ def _open_by_scanning(path, reason):
             topics.setdefault(topic.name, topic)
         messages.extend(file_messages)
     messages.sort(key=lambda m: m[1])  # stable: equal stamps keep their file order
-    counts = {}
-    for topic, _, _ in messages:
-        counts[topic] = counts.get(topic, 0) + 1
     for topic in topics.values():
-        topic.count = counts.get(topic.name, 0)
+        topic.count = 0
+    for name, _, _ in messages:
+        topics[name].count += 1
 
     def iterate(wanted):
-        for message in messages:
-            if wanted is None or message[0] in wanted:
-                yield message
+        return (m for m in messages if wanted is None or m[0] in wanted)
 
-    storage = kinds.pop() if len(kinds) == 1 else 'mixed'
-    return Bag(path, storage, topics, iterate, warnings)
+    return Bag(path, kinds.pop() if len(kinds) == 1 else 'mixed', topics, iterate, warnings)
 
 
 def _qos_list(text):
-    if not text:
-        return []
     try:
-        loaded = yaml.safe_load(text)
+        loaded = yaml.safe_load(text) if text else []
     except yaml.YAMLError:
         return []
     return loaded if isinstance(loaded, list) else []
 
 
 def _scan_mcap(file):
-    """
-    Return ``(topics, messages, problem)`` from an MCAP file read from its start.
-
-    ``mcap``'s stream reader reads the records in order and decompresses each chunk;
-    it stops at the first record cut short. What it cannot do is read into that record:
-    a chunk that a cut ends inside (a copy cut short, a disk full) still holds whole
-    messages before the cut when it is uncompressed, as rosbags writes chunks, and
-    :func:`_cut_chunk_records` takes them.
-    """
+    """Return ``(topics, messages, problem)`` from an MCAP file read from its start."""
     from mcap.exceptions import EndOfFile, InvalidMagic
     from mcap.records import Channel, Chunk, Footer, Message, Schema
     from mcap.stream_reader import breakup_chunk, StreamReader
@@ -318,14 +264,7 @@ def _scan_mcap(file):
 
 
 def _cut_chunk_records(file, start):
-    """
-    Return the whole records inside an uncompressed chunk that the file's end cuts.
-
-    Our own reading, for what ``mcap`` has no reader of: the chunk record's header
-    (MCAP specification, "Chunk": start and end time, uncompressed size, CRC,
-    compression, records length) is read here, then each inner record with ``mcap``'s
-    parsers until the cut.
-    """
+    """Return the whole records of the uncompressed chunk the file's end cuts (no library can)."""
     from mcap.data_stream import ReadDataStream
     from mcap.exceptions import EndOfFile
     from mcap.records import Channel, Message, Schema
@@ -361,37 +300,3 @@ def _cut_chunk_records(file, start):
     except (EndOfFile, struct.error):
         pass
     return records
-
-
-def _scan_sqlite3(file):
-    """Return ``(topics, messages, problem)`` from a rosbag2 SQLite file."""
-    try:
-        try:
-            conn = sqlite3.connect(f'file:{file}?mode=ro', uri=True)
-            conn.execute('SELECT count(*) FROM sqlite_master').fetchone()
-        except sqlite3.OperationalError:
-            # A hot journal (a writer died mid-transaction) needs write access to roll back;
-            # read what was committed instead.
-            conn = sqlite3.connect(f'file:{file}?immutable=1', uri=True)
-        try:
-            columns = [row[1] for row in conn.execute('PRAGMA table_info(topics)')]
-            if not columns:
-                raise BagError(f'{file}: not a rosbag2 SQLite bag (it has no topics table)')
-            has_hash = 'type_description_hash' in columns
-            rows = conn.execute('SELECT id, name, type, serialization_format, '
-                                'offered_qos_profiles'
-                                + (', type_description_hash' if has_hash else '')
-                                + ' FROM topics').fetchall()
-            topics, ids = {}, {}
-            for row in rows:
-                ids[row[0]] = row[1]
-                topics.setdefault(row[1], BagTopic(row[1], row[2], row[5] if has_hash else '',
-                                                   0, row[3], _qos_list(row[4])))
-            messages = [(ids[tid], stamp, bytes(data)) for tid, stamp, data in conn.execute(
-                'SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp, id')
-                if tid in ids]
-        finally:
-            conn.close()
-    except sqlite3.DatabaseError as err:
-        raise BagError(f'{file}: not a readable SQLite bag ({err})') from None
-    return topics, messages, None

@@ -15,19 +15,12 @@
 """
 Start a node graph as child processes, and stop all of it.
 
-Each node runs as ``python -m katana_sm.ros.launcher <module>[:<entry point>] --ros-args
-...`` (which calls the module's ``main(args)``, or the entry point named, as a console
-script would: an rclpy node) in its own process group, with the environment of
-:func:`katana_sm.ros.dds_config.process_environment`: loopback only unless
-``KATANA_SM_DDS_RANGE=subnet``. On Ctrl-C or SIGTERM the
-launcher sends SIGINT to every group, then SIGTERM and finally SIGKILL to those still
-alive after the grace period.
-On Linux a child also gets SIGTERM if the launcher itself dies, so nothing is orphaned.
-
-The launch fails (a non-zero exit code, each failed node named) when a node failed
-(a non-zero exit status), died by a signal before it was asked to stop (a crash,
-an OOM kill), or had to be killed with SIGKILL because it ignored SIGINT and SIGTERM.
-A node that stops when asked, by the signal it was sent, has stopped cleanly.
+Each node runs as ``python -m katana_sm.ros.launcher MODULE[:ENTRY] --ros-args ...`` in its
+own process group, loopback only unless ``KATANA_SM_DDS_RANGE=subnet``
+(:mod:`katana_sm.ros.dds_config`), and gets SIGTERM if the launcher dies (Linux). To stop,
+the launcher sends SIGINT, then SIGTERM, then SIGKILL after each grace period. The launch
+fails, naming each node, when one exited non-zero, died by a signal it was not sent, or
+needed SIGKILL (docs/middleware.md).
 """
 
 import ctypes
@@ -50,14 +43,11 @@ class NodeSpec:
     """
     One node of a graph.
 
-    :param module: the node's module, e.g. ``'katana_sm.nodes.arm_sim'`` (it has
-        ``main(args=None)``), or ``module:entry_point`` as ``setup.py``'s console scripts
-        name it (``'katana_sm.nodes.controller:dsm_controller'``).
-    :param name: node name (``__node`` remap), None for the module's default.
-    :param namespace: e.g. ``'/dsm'``, None for the root namespace.
-    :param params_files: ROS 2 params files, applied in order.
-    :param remaps: ``(from, to)`` topic remaps.
-    :param parameters: ``{name: value}`` given as ``-p name:=value`` (last word).
+    :param module: ``'katana_sm.nodes.arm_sim'`` (its ``main(args)``) or ``module:entry``
+        as a console script names it.
+    :param name: the ``__node`` remap; ``namespace``: e.g. ``'/dsm'`` (None: the defaults).
+    :param params_files: params files in order; ``remaps``: ``(from, to)`` pairs;
+        ``parameters``: ``(name, value)`` pairs given as ``-p`` (the last word).
     """
 
     module: str
@@ -69,7 +59,7 @@ class NodeSpec:
 
     @property
     def executable(self):
-        """Return the executable ``ros2 run`` knows it by (the entry point, or the module's)."""
+        """The executable ``ros2 run`` knows it by (the entry point, or the module's)."""
         module, _, entry = self.module.partition(':')
         return entry or module.rpartition('.')[2]
 
@@ -103,17 +93,15 @@ def _yaml_scalar(value):
     if isinstance(value, (list, tuple)):
         return '[' + ', '.join(_yaml_scalar(v) for v in value) + ']'
     text = str(value)
-    if isinstance(value, str) and _read_back(text) != value:
+    if isinstance(value, str):
         # rcl reads a -p value as YAML: '' would be no value at all, '0.5' a number.
-        return "'" + text.replace("'", "''") + "'"
+        try:
+            same = yaml.safe_load(text) == value
+        except yaml.YAMLError:
+            same = False
+        if not same:
+            return "'" + text.replace("'", "''") + "'"
     return text
-
-
-def _read_back(text):
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
-        return None
 
 
 def _signal_name(signum):
@@ -124,7 +112,7 @@ def _signal_name(signum):
 
 
 def _die_with_parent():
-    """In the child, before exec: get SIGTERM when the launcher dies (Linux only)."""
+    # In the child, before exec: SIGTERM when the launcher dies (Linux only).
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
@@ -134,12 +122,9 @@ def _die_with_parent():
 
 class Launcher:
     """
-    A running graph: :meth:`start`, :meth:`shutdown` (or a ``with`` block); see :func:`run_graph`.
+    A running graph of :class:`NodeSpec`: :meth:`start`, :meth:`shutdown`, or ``with``.
 
-    :param specs: the :class:`NodeSpec` list.
-    :param env: extra environment for the children (``ROS_DOMAIN_ID`` etc.).
-    :param grace_s: how long each of SIGINT and SIGTERM is given before escalating.
-    :param log: where the launcher writes its own lines (default stderr).
+    :param env: extra environment for the children; ``grace_s``: each signal's grace.
     """
 
     def __init__(self, specs, env=None, grace_s=5.0, log=None):
@@ -148,11 +133,8 @@ class Launcher:
         self.grace_s = float(grace_s)
         self.log = log or sys.stderr
         self.processes = []
-        self._stop = False
-        #: pid -> the last signal the launcher sent it to stop it.
-        self._sent = {}
-        #: pids that had exited before the launcher began to stop the graph.
-        self._ended_early = set()
+        self._sent = {}  # pid -> the last signal sent to stop it
+        self._ended_early = set()  # pids that exited before the graph was stopped
         self._stopping = False
 
     def _say(self, text):
@@ -208,13 +190,7 @@ class Launcher:
             self._say('failed: ' + '; '.join(f'{label} {why}' for label, why in failed))
 
     def failures(self):
-        """
-        Return ``[(label, why)]`` of the nodes that failed, in start order.
-
-        A node fails when it exited with a non-zero status, died by a signal it was not
-        sent to stop it (before the launcher began stopping the graph, e.g. SIGSEGV or
-        the OOM killer's SIGKILL), or needed SIGKILL. Nodes still running are not judged.
-        """
+        """Return ``[(label, why)]`` of the nodes that failed (see the module), in start order."""
         out = []
         for spec, process in self.processes:
             code = process.poll()
@@ -232,12 +208,7 @@ class Launcher:
         return out
 
     def exit_code(self):
-        """
-        Return 0 if no node failed, else the first failed node's code.
-
-        A status for an exit, 128 + the signal's number for a death by a signal (as a
-        shell reports it).
-        """
+        """Return 0, or the first failed node's status (128 + signal, as a shell says)."""
         for spec, process in self.processes:
             if spec.label in dict(self.failures()):
                 code = process.returncode
@@ -256,10 +227,8 @@ def run_graph(specs, env=None, until='katana_sm.nodes.reaching_task', timeout_s=
     """
     Start a graph; wait until the node ``until`` exits, or all have, or Ctrl-C/SIGTERM; stop all.
 
-    :param until: the module of the node whose end ends the graph (None: wait for all).
-    :return: the launcher's exit code if any node failed (a non-zero status, a death by a
-        signal; the launcher's log names them), else the exit code of ``until`` (None if
-        it was stopped from outside, or if ``until`` is None).
+    :return: the launcher's exit code if a node failed, else that of ``until`` (None if
+        it was stopped from outside, or ``until`` is None).
     """
     launcher = Launcher(specs, env=env, grace_s=grace_s, log=log)
     stop = {'now': False}
@@ -292,12 +261,7 @@ def run_graph(specs, env=None, until='katana_sm.nodes.reaching_task', timeout_s=
 
 
 def _child_main(argv):
-    """
-    ``python -m katana_sm.ros.launcher MODULE[:ENTRY] [args...]``: run ``MODULE.main(args)``.
-
-    With ``:ENTRY``, ``MODULE.ENTRY(args)`` runs instead, as the console script of that
-    name would.
-    """
+    """``python -m katana_sm.ros.launcher MODULE[:ENTRY] ...``: ``MODULE.main`` (or ENTRY)."""
     if not argv:
         print('usage: python -m katana_sm.ros.launcher MODULE[:ENTRY] [--ros-args ...]',
               file=sys.stderr)

@@ -15,16 +15,10 @@
 """
 The viewer's shapes (:mod:`katana_sm.core.view`) as ``visualization_msgs/MarkerArray``, and back.
 
-Every marker of an arm is in the view's fixed frame (``world``) with its pose at the
-arm's offset (identity orientation) and its points in the arm's base frame, so a
-viewer places it without any TF, and a reader of a bag finds the offset in the pose:
-``world point = pose.position + point``. The label alone is a ``TEXT_VIEW_FACING``
-marker, whose pose is where the text stands (the offset plus its height). Each shape
-is one marker, ``id`` 0 in its namespace (the shape's name).
-
-:func:`read_marker_array` reads any object with a MarkerArray's fields (rclpy's
-message, ``rosbags``' or ``mcap-ros2-support``'s decoded one), so the bag analysis
-needs no ROS.
+Each shape is one marker (``id`` 0, its name the namespace) in the fixed frame, posed at
+the arm's offset with its points in the arm's base frame (docs/viewing.md).
+:func:`read_marker_array` reads any object with a MarkerArray's fields (rclpy's or a bag
+reader's), so the bag analysis needs no ROS.
 """
 
 import dataclasses
@@ -40,15 +34,7 @@ ADD, DELETE = 0, 2
 
 
 def marker_array(node, shapes, frame_id, offset, stamp):
-    """
-    Return a ``visualization_msgs/MarkerArray`` of ``shapes``.
-
-    :param node: a :class:`katana_sm.ros.interface.Node` (for the message classes).
-    :param shapes: :class:`~katana_sm.core.view.Shape` list.
-    :param frame_id: the fixed frame.
-    :param offset: ``(3,)`` the arm's offset in it (m).
-    :param stamp: the stamp (integer ns) of every marker.
-    """
+    """Return a MarkerArray of ``shapes`` at ``offset`` (m) in ``frame_id``, stamped (ns)."""
     marker_cls = node.message_type('visualization_msgs/msg/Marker')
     point_cls = node.message_type('geometry_msgs/msg/Point')
     colour_cls = node.message_type('std_msgs/msg/ColorRGBA')
@@ -87,16 +73,7 @@ def marker_array(node, shapes, frame_id, offset, stamp):
 
 @dataclasses.dataclass(frozen=True)
 class MarkerView:
-    """
-    One marker read back.
-
-    :param shape: the :class:`~katana_sm.core.view.Shape`, its points in the arm's base
-        frame (a text's one point is the origin: where it stands is ``offset``).
-    :param offset: ``(3,)`` the marker's pose position (m): the arm's offset, or for a
-        text marker where the text stands.
-    :param frame_id: its frame.
-    :param stamp_ns: its stamp.
-    """
+    """One marker read back: its shape (points in the arm's frame) and pose position (m)."""
 
     shape: Shape
     offset: np.ndarray
@@ -105,16 +82,12 @@ class MarkerView:
 
     @property
     def world_points(self):
-        """The points in the fixed frame (m): ``offset + points``."""
+        """The points in the fixed frame (m)."""
         return self.offset + self.shape.points
 
 
 def read_marker_array(msg):
-    """
-    Return the :class:`MarkerView` list of a MarkerArray (rclpy's or a bag reader's).
-
-    Markers of a type the viewer does not send are skipped.
-    """
+    """Return the :class:`MarkerView` list of a MarkerArray, skipping types we never send."""
     views = []
     for marker in msg.markers:
         p = marker.pose.position

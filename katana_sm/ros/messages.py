@@ -12,13 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
-Messages to arrays and back, at the edge of every node.
-
-Each ``read_*`` function returns an array or raises :class:`BadMessage` saying
-what is wrong, so a node can drop the message with a throttled warning and
-keep running.
-"""
+"""Messages to arrays and back; each ``read_*`` raises :class:`BadMessage` saying what is wrong."""
 
 import math
 
@@ -41,12 +35,7 @@ def set_stamp(header, ns):
 
 
 def read_joint_positions(msg, joint_names):
-    """
-    Return the positions of ``joint_names`` from a ``sensor_msgs/JointState``, in that order.
-
-    :raises BadMessage: for unknown or missing joints, mismatched lengths, non-finite
-        values.
-    """
+    """Return the positions of ``joint_names`` from a ``sensor_msgs/JointState``, in order."""
     names = list(msg.name)
     positions = list(msg.position)
     if len(names) != len(positions):
@@ -64,11 +53,7 @@ def read_joint_positions(msg, joint_names):
 
 
 def read_point(msg, what):
-    """
-    Return a ``geometry_msgs/PointStamped`` as an array ``(3,)``.
-
-    :raises BadMessage: for non-finite coordinates.
-    """
+    """Return a ``geometry_msgs/PointStamped`` as a finite array ``(3,)``."""
     p = msg.point
     out = np.array([p.x, p.y, p.z], dtype=float)
     if not np.all(np.isfinite(out)):
@@ -77,11 +62,7 @@ def read_point(msg, what):
 
 
 def read_array(msg, n, what, low=-math.inf, high=math.inf):
-    """
-    Return a ``std_msgs/Float64MultiArray``'s data, which must hold ``n`` finite values.
-
-    :raises BadMessage: for a wrong length, non-finite or out-of-range values.
-    """
+    """Return a ``std_msgs/Float64MultiArray``'s data: ``n`` finite values in range."""
     data = np.asarray(list(msg.data), dtype=float)
     if data.shape != (n,):
         raise BadMessage(f'{what} has {data.size} values, expected {n}')
@@ -113,12 +94,7 @@ def make_point(node, xyz, ns, frame_id):
 
 
 def make_diagnostics(node, ns, name, values, level=0, message=''):
-    """
-    Return a ``diagnostic_msgs/DiagnosticArray`` with one status of key/values.
-
-    :param values: mapping of key to value (converted with ``str``).
-    :param level: 0 OK, 1 WARN, 2 ERROR, 3 STALE.
-    """
+    """Return a ``diagnostic_msgs/DiagnosticArray``: one status (level 0-3) of ``values``."""
     array_cls = node.message_type('diagnostic_msgs/msg/DiagnosticArray')
     status_cls = node.message_type('diagnostic_msgs/msg/DiagnosticStatus')
     kv_cls = node.message_type('diagnostic_msgs/msg/KeyValue')

@@ -16,19 +16,11 @@
 Parameters: ROS 2 params files, typed declarations, and the core's config dataclasses.
 
 rclpy reads the params files a node is started with; the lock-step harness and the graph
-descriptions read the same files here (:func:`read_params_file`), so a YAML file in
-``config/`` means the same thing to both. A params file maps node names to
-``ros__parameters``::
-
-    /dsm/dsm_controller:        # fully qualified; '/**' and '/*' wildcards allowed;
-      ros__parameters:          # a bare 'dsm_controller' means '/dsm_controller'
-        dsm:
-          vigilance: 0.05       # nested keys are the dotted name 'dsm.vigilance'
-
-Entries apply in file order, files in command-line order, then ``-p`` items; the last
-one wins. A declared parameter's type is its default's: bool, int, float (an integer is
-accepted), str, or a list of one of those. Unknown names and values of the wrong type
-raise :class:`~katana_sm.core.config.ConfigError` naming the key.
+descriptions read the same files here, so a file in ``config/`` means the same to both
+(node keys fully qualified or with ``/**``, ``/*`` wildcards; nested keys are dotted
+names; the last entry wins). A declared parameter's type is its default's: bool, int,
+float (an integer is accepted), str, or a list of one of those. Unknown names and values
+of the wrong type raise :class:`~katana_sm.core.config.ConfigError` naming the key.
 """
 
 import re
@@ -38,16 +30,11 @@ from katana_sm.core.config import as_dict, ConfigError, flat_names, override
 import yaml
 
 _SCALARS = (bool, int, float, str)
+_KIND_NAMES = {bool: 'a bool', int: 'an integer', float: 'a float', str: 'a string'}
 
 
 class RclYamlLoader(yaml.SafeLoader):
-    """
-    PyYAML's safe loader, reading plain scalars as rcl's parameter parser does.
-
-    YAML 1.1 (PyYAML) reads ``1e-05`` and ``1E5`` as strings, since its floats need a
-    dot; rcl_yaml_param_parser reads any plain scalar that ``strtod`` takes whole as a
-    double, so ``vigilance: 1e-05`` is a float under rclpy. So is it here.
-    """
+    """PyYAML's safe loader, reading ``1e-05`` as a float as rcl's parser does (strtod)."""
 
 
 RclYamlLoader.add_implicit_resolver(
@@ -56,16 +43,10 @@ RclYamlLoader.add_implicit_resolver(
     list('-+0123456789.'))
 
 
-def rcl_yaml_load(stream):
-    """Parse YAML ``stream`` (text or file) with :class:`RclYamlLoader`."""
-    return yaml.load(stream, Loader=RclYamlLoader)  # noqa: S506 (a SafeLoader subclass)
-
-
 def _node_pattern(key):
     """Return a regex for a params-file node key (``/**``, ``/*`` wildcards, as rcl)."""
-    key = key if key.startswith('/') else '/' + key
     parts = []
-    for token in key[1:].split('/'):
+    for token in key.lstrip('/').split('/'):
         if token == '**':
             parts.append('(?:/[^/]+)*')
         elif token == '*':
@@ -75,25 +56,20 @@ def _node_pattern(key):
     return re.compile(''.join(parts) + '$')
 
 
-def _flatten(values, prefix, out, where):
+def _flatten(values, prefix, out):
     for name, value in values.items():
-        key = f'{prefix}{name}'
         if isinstance(value, dict):
-            _flatten(value, key + '.', out, where)
+            _flatten(value, f'{prefix}{name}.', out)
         else:
-            out[key] = value
+            out[f'{prefix}{name}'] = value
+    return out
 
 
 def read_params_file(path):
-    """
-    Return every section of a ROS 2 params file, ``{node_key: {dotted_name: value}}``.
-
-    :param path: the YAML file.
-    :raises ConfigError: for a file that is missing or not in the params-file format.
-    """
+    """Return ``{node_key: {dotted_name: value}}``; ConfigError for a missing or bad file."""
     try:
         with open(path, encoding='utf-8') as stream:
-            document = rcl_yaml_load(stream)
+            document = yaml.load(stream, Loader=RclYamlLoader)  # noqa: S506 (a SafeLoader)
     except OSError as err:
         raise ConfigError(str(path), f'cannot read params file: {err.strerror}') from None
     except yaml.YAMLError as err:
@@ -110,20 +86,12 @@ def read_params_file(path):
         values = entry['ros__parameters'] or {}
         if not isinstance(values, dict):
             raise ConfigError(f'{path}: {node_key}', 'ros__parameters must be a mapping')
-        flat = {}
-        _flatten(values, '', flat, path)
-        sections[str(node_key)] = flat
+        sections[str(node_key)] = _flatten(values, '', {})
     return sections
 
 
 def load_params_file(path, fully_qualified_name):
-    """
-    Return ``{dotted_name: value}`` for one node from a ROS 2 params file.
-
-    :param path: the YAML file.
-    :param fully_qualified_name: the node, e.g. ``/dsm/dsm_controller``.
-    :raises ConfigError: for a file that is missing or not in the params-file format.
-    """
+    """Return ``{dotted_name: value}`` for one node (e.g. ``/dsm/dsm_controller``)."""
     out = {}
     for node_key, values in read_params_file(path).items():
         if _node_pattern(node_key).match(fully_qualified_name):
@@ -131,26 +99,16 @@ def load_params_file(path, fully_qualified_name):
     return out
 
 
-def _kind_name(kind):
-    return {bool: 'a bool', int: 'an integer', float: 'a float', str: 'a string'}[kind]
-
-
 def _check_scalar(key, value, kind):
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
-    if kind is int and isinstance(value, bool):
-        raise ConfigError(key, f'expected an integer, got {value!r}')
-    if not isinstance(value, kind):
-        raise ConfigError(key, f'expected {_kind_name(kind)}, got {value!r}')
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise ConfigError(key, f'expected {_KIND_NAMES[kind]}, got {value!r}')
     return value
 
 
 def check_value(key, value, default):
-    """
-    Return ``value`` checked against the type of ``default``.
-
-    :raises ConfigError: naming ``key`` when the types differ.
-    """
+    """Return ``value`` checked against the type of ``default``; ConfigError naming ``key``."""
     if isinstance(default, (list, tuple)):
         if not isinstance(value, (list, tuple)):
             raise ConfigError(key, f'expected a list, got {value!r}')
@@ -167,13 +125,6 @@ def check_value(key, value, default):
         raise ConfigError(key, f'cannot declare a parameter with default {default!r}: '
                           'give a bool, int, float, str or a list of one of those')
     return _check_scalar(key, value, type(default))
-
-
-def default_value(key, default):
-    """Return ``default`` as a parameter value (tuples become lists), checking its type."""
-    if isinstance(default, tuple):
-        default = list(default)
-    return check_value(key, default, default)
 
 
 class ParameterTable:
@@ -193,19 +144,16 @@ class ParameterTable:
         """Declare ``name`` with ``default``; return its value (override or default)."""
         if name in self.values:
             raise ConfigError(name, 'declared twice')
-        value = default_value(name, default)
+        default = list(default) if isinstance(default, tuple) else default
+        value = check_value(name, default, default)
         if name in self.overrides:
             value = check_value(name, self.overrides[name], value)
         self.values[name] = value
         return value
 
-    def unknown(self):
-        """Return the override names that no declaration claimed, sorted."""
-        return sorted(set(self.overrides) - set(self.values) - self.ignored)
-
     def check_unknown(self):
         """Raise :class:`ConfigError` for the first override that was never declared."""
-        unknown = self.unknown()
+        unknown = sorted(set(self.overrides) - set(self.values) - self.ignored)
         if unknown:
             known = ', '.join(sorted(self.values)) or 'none'
             raise ConfigError(unknown[0], f'unknown parameter (declared: {known})')
@@ -224,11 +172,7 @@ def flat_defaults(config, prefix=''):
 
 
 def apply_values(config, values, prefix=''):
-    """
-    Return ``config`` with ``values`` (keys with ``prefix``) applied and validated.
-
-    :raises ConfigError: naming the full key for a value the dataclass rejects.
-    """
+    """Return ``config`` with ``values`` (keys with ``prefix``) applied and validated."""
     stripped = {name[len(prefix):]: value for name, value in values.items()
                 if name.startswith(prefix)}
     try:

@@ -15,26 +15,16 @@
 """
 Real-time scheduling for a control process, as ros2_control's ``thread_priority``.
 
-On a loaded machine a woken controller waits for the scheduler behind every other
-runnable process, which is what makes its latency's tail long. With
-``SCHED_FIFO`` it runs as soon as its data arrives. Every thread of the process
-gets the priority, the middleware's receive threads included (they deliver the
-data that wakes the executor), and threads started later inherit it. It takes
-``CAP_SYS_NICE`` or an ``rtprio`` limit (``/etc/security/limits.conf``), as for
-ros2_control on a real robot; without it the process keeps its normal scheduling.
+``SCHED_FIFO`` for every thread of the process (the middleware's receive threads too;
+later threads inherit it). It needs ``CAP_SYS_NICE`` or an ``rtprio`` limit; without it
+the process keeps its normal scheduling (docs/graph.md).
 """
 
 import os
 
 
 def set_thread_priority(priority):
-    """
-    Put every thread of this process under ``SCHED_FIFO`` at ``priority`` (1-99).
-
-    ``priority`` 0 puts them back under the normal policy (``SCHED_OTHER``).
-
-    :return: None on success, else a sentence saying why it was not done.
-    """
+    """Put every thread under ``SCHED_FIFO`` at 1-99 (0: ``SCHED_OTHER``); None, or why not."""
     priority = int(priority)
     if not 0 <= priority <= 99:
         raise ValueError(f'thread_priority must be in [0, 99], got {priority}')
