@@ -467,10 +467,7 @@ class BagRecorder:
 
 
 def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwargs):
-    """
-    Run a node graph (``launcher.run_graph``) with a recorder here, from before the first
-    node starts to after the last stops; return ``(its exit code, recorder stats)``.
-    """
+    """Run a graph (``launcher.run_graph``) recorded from here; return ``(code, stats)``."""
     from katana_sm.ros.launcher import run_graph
 
     environ = dict(os.environ, **(env or {}))
