@@ -145,18 +145,12 @@ class Logger:
 
 def _rcl_emit(logger):
     # rclpy refuses a second severity from one line of code: one line per severity.
-    def emit(level, text):
-        if level == 'debug':
-            logger.debug(text)
-        elif level == 'info':
-            logger.info(text)
-        elif level == 'warning':
-            logger.warning(text)
-        elif level == 'error':
-            logger.error(text)
-        else:
-            logger.fatal(text)
-    return emit
+    emits = {'debug': lambda text: logger.debug(text),
+             'info': lambda text: logger.info(text),
+             'warning': lambda text: logger.warning(text),
+             'error': lambda text: logger.error(text),
+             'fatal': lambda text: logger.fatal(text)}
+    return lambda level, text: emits[level](text)
 
 
 class Node:
