@@ -25,7 +25,7 @@ of the wrong type raise :class:`~katana_sm.core.config.ConfigError` naming the k
 
 import re
 
-from katana_sm.core.config import as_dict, ConfigError, flat_names, override
+from katana_sm.core.config import as_dict, ConfigError, override
 
 import yaml
 
@@ -161,21 +161,10 @@ class ParameterTable:
 
 def flat_defaults(config, prefix=''):
     """Return ``{prefix + dotted_name: default}`` for a (nested) config dataclass."""
-    values = as_dict(config)
-    out = {}
-    for name in flat_names(config):
-        value = values
-        for part in name.split('.'):
-            value = value[part]
-        out[prefix + name] = value
-    return out
+    return _flatten(as_dict(config), prefix, {})
 
 
 def apply_values(config, values, prefix=''):
     """Return ``config`` with ``values`` (keys with ``prefix``) applied and validated."""
-    stripped = {name[len(prefix):]: value for name, value in values.items()
-                if name.startswith(prefix)}
-    try:
-        return override(config, stripped)
-    except ConfigError as err:
-        raise ConfigError(prefix + err.key, err.message) from None
+    return override(config, {name[len(prefix):]: value for name, value in values.items()
+                             if name.startswith(prefix)}, prefix)
