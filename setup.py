@@ -65,7 +65,7 @@ setup(
         'pyyaml>=6',
         'tqdm>=4.60',
         # Bags are read (analyze) and written (record) with these: pure Python, anywhere.
-        'rosbags>=0.10',
+        'rosbags>=0.11',  # its MCAP writer and its reader of a lone .db3 file
         'mcap>=1.1',
     ],
     extras_require={
