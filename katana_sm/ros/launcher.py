@@ -135,10 +135,18 @@ class Launcher:
         self.processes = []
         self._sent = {}  # pid -> the last signal sent to stop it
         self._ended_early = set()  # pids that exited before the graph was stopped
+        self._reported = set()  # pids whose exit was logged
         self._stopping = False
 
     def _say(self, text):
         print(f'[launcher] {text}', file=self.log, flush=True)
+
+    def report_exits(self):
+        """Log, once each, the nodes that have exited."""
+        for spec, process in self.processes:
+            if process.poll() is not None and process.pid not in self._reported:
+                self._reported.add(process.pid)
+                self._say(f'{spec.label} exited with {process.returncode}')
 
     def start(self):
         for spec in self.specs:
@@ -182,9 +190,9 @@ class Launcher:
                           f'{signal.Signals(signum).name}')
             self._signal_all(signum)
             self._wait_all(wait_s)
-        for spec, process in self.processes:
+        for _, process in self.processes:
             process.wait()
-            self._say(f'{spec.label} exited with {process.returncode}')
+        self.report_exits()
         failed = self.failures()
         if failed:
             self._say('failed: ' + '; '.join(f'{label} {why}' for label, why in failed))
@@ -239,13 +247,10 @@ def run_graph(specs, env=None, until='katana_sm.nodes.reaching_task', timeout_s=
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     launcher.start()
     watched = [p for s, p in launcher.processes if s.module == until]
-    started, reported = time.monotonic(), set()
+    started = time.monotonic()
     try:
         while not stop['now'] and launcher.alive():
-            for spec, process in launcher.processes:
-                if process.poll() is not None and process.pid not in reported:
-                    reported.add(process.pid)
-                    launcher._say(f'{spec.label} exited with {process.returncode}')
+            launcher.report_exits()
             if watched and watched[0].poll() is not None:
                 break
             if timeout_s is not None and time.monotonic() - started > timeout_s:

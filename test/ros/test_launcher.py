@@ -179,6 +179,9 @@ def test_run_graph_reports_a_crashed_node_even_when_the_watched_node_ended_well(
         code = run_graph(specs, env=env, until='example_node', timeout_s=120, log=log)
     text = (tmp_path / 'launcher.log').read_text()
     assert 'w exited with 0' in text, text
+    # Each exit is logged once: as it happens, or at the shutdown, not both.
+    assert text.count('crashing_node exited with') == 1, text
+    assert text.count('w exited with') == 1, text
     assert code == 128 + signal.SIGSEGV and 'failed: crashing_node died by SIGSEGV' in text
 
 
