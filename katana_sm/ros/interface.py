@@ -369,7 +369,8 @@ def run(node_class, args=None):
     """Run a node until Ctrl-C, SIGTERM or :func:`shutdown`; SystemExit for a bad start."""
     try:
         init(args=args)
-    except RclpyMissing as err:
+    except (RclpyMissing, ValueError) as err:  # no rclpy; a bad executor name
+        try_shutdown()
         raise SystemExit(f'{node_class.__name__}: {err}') from None
     node = None
     try:

@@ -48,11 +48,11 @@ PARAMS_YAML = """
 """
 
 
-def run_example(*ros_args, timeout=60, code=None):
+def run_example(*ros_args, timeout=60, code=None, env=None):
     command = [sys.executable] + ([EXAMPLE] if code is None else ['-c', code, EXAMPLE])
     return subprocess.run(command + ['--ros-args', '-r', '__ns:=/demo', '-r', '__node:=talk',
-                                     *ros_args], env=child_env(), capture_output=True,
-                          text=True, timeout=timeout)
+                                     *ros_args], env=dict(child_env(), **(env or {})),
+                          capture_output=True, text=True, timeout=timeout)
 
 
 @pytest.fixture
@@ -78,6 +78,19 @@ def test_the_example_node_gets_its_name_parameters_and_messages(params_file):
     assert report['received'] == ['yo 1', 'yo 2', 'yo 3']
     assert report['warnings'] == 1
     assert report['stamp_is_time'] and report['now_s_positive']
+
+
+@needs_rclpy
+def test_the_single_threaded_executor_runs_a_node_and_a_bad_name_is_refused_naming_it():
+    result = run_example(env={'KATANA_SM_RCLPY_EXECUTOR': 'single'})
+    assert result.returncode == 0, result.stderr
+    # The example node's defaults: four messages sent to itself, all received.
+    assert json.loads(result.stdout.strip().splitlines()[-1])['received'] == [
+        'hi 1', 'hi 2', 'hi 3', 'hi 4']
+    result = run_example(env={'KATANA_SM_RCLPY_EXECUTOR': 'fastest'})
+    assert result.returncode != 0
+    assert "KATANA_SM_RCLPY_EXECUTOR='fastest'" in result.stderr, result.stderr
+    assert 'Traceback' not in result.stderr, result.stderr
 
 
 @needs_rclpy
