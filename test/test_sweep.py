@@ -188,6 +188,10 @@ def test_the_outputs_are_written_and_record_the_profile(tmp_path):
     assert written['command'].startswith('katana-sm sweep katana --grid dsm.vigilance=0.005,0.02')
     text = open(os.path.join(out, 'summary.md'), encoding='utf-8').read()
     assert 'profile paper' in text and '| DSM | 0.02 |' in text
+    # A strategy none of whose parameters is swept has one row, the same at every point.
+    for name in ('AS', 'RL', 'COMBINED'):
+        assert text.count(f'| {name} |') == 1 and f'| {name} | · |' in text, (name, text)
+    assert text.count('| DSM |') == 2
 
 
 def test_the_toy_sweeps_through_its_own_run_and_summary(tmp_path):

@@ -99,6 +99,16 @@ def _draw_front(ax, plan, rows, model, label_points=True):
     scale = plan.experiment.display_scale
     colour = COLOURS.get(model, 'tab:purple')
     series, own = _series(plan, rows, model)
+    if plan.sweep.keys and not own:
+        # None of its parameters is swept: one point, the same at every grid point.
+        r = next(r for r in rows if r['model'] == model)
+        ax.errorbar([r['neurons']['mean']], [scale * r['error_mean']['mean']],
+                    xerr=[r['neurons']['sd']], yerr=[scale * r['error_mean']['sd']], fmt='s',
+                    color=colour, capsize=3, markersize=5, label=f'{model} mean (not swept)')
+        ax.plot([r['neurons']['mean']], [scale * r['error_median']['mean']], 's',
+                color=colour, markerfacecolor='none', markersize=5,
+                label=f'{model} median (not swept)')
+        return own
     for n, (other, line) in enumerate(series):
         x = [r['neurons']['mean'] for r in line]
         y = [scale * r['error_mean']['mean'] for r in line]
@@ -206,9 +216,15 @@ def summary_markdown(plan, summary):
         + f'neurons | error mean ({unit}) | error median ({unit}) | runs |',
         '|---|' + '---|' * len(sweep.keys) + '---|---|---|---|',
     ]
+    shown = set()
     for row in summary['front']:
         # Zipped, a model's row shows its own values only (AS's front is over as.*).
         own = owned_keys(row['model'], sweep.keys) if sweep.zipped else sweep.keys
+        if sweep.keys and not owned_keys(row['model'], sweep.keys):
+            if row['model'] in shown:
+                continue  # none of its parameters swept: one row
+            shown.add(row['model'])
+            own = ()
         values = ''.join(f'{row["point"][k] if k in own else "·"} | ' for k in sweep.keys)
         neurons = _cell(row['neurons'], 1.0, 0 if row['neurons']['mean'] >= 100 else 1)
         lines.append(f'| {row["model"]} | {values}{neurons} | '

@@ -289,13 +289,18 @@ def _stats(values):
 
 
 def owned_keys(model, keys):
-    """Return the grid keys of ``model``'s own parameters (``as.*`` for AS), else all."""
+    """
+    Return the grid keys of ``model``'s own parameters (``as.*`` for AS).
+
+    A strategy none of whose parameters is swept owns none (its runs are the same at
+    every point, COMBINED's under ``as.*`` and ``dsm.*``); a model that is not a strategy
+    (a reference, which may follow a strategy's stream) owns them all.
+    """
     try:
         group = strategy(model).group
     except UnknownStrategy:
         return tuple(keys)
-    mine = tuple(k for k in keys if k.split('.')[0] == group)
-    return mine or tuple(keys)
+    return tuple(k for k in keys if k.split('.')[0] == group)
 
 
 def front_rows(plan, records):
