@@ -15,10 +15,10 @@
 """
 Shared fixtures (small bodies with known kinematics), and the tests that need rclpy.
 
-A test of the node graph is marked ``rclpy`` (every test under ``test/nodes`` is, by
-its directory). Where rclpy cannot be imported, those tests are skipped with the
-reason, the session's header says so and its summary counts them: they never pass
-there without having run.
+A test of the node graph is marked ``rclpy`` (every test under ``test/nodes`` and
+``test/integration`` is, by its directory). Where rclpy cannot be imported, those tests
+are skipped with the reason, the session's header says so and its summary counts them:
+they never pass there without having run.
 """
 
 import os
@@ -30,12 +30,13 @@ import numpy as np
 import pytest
 
 RCLPY_MISSING = rclpy_missing()
-_NODES_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'nodes')
+_GRAPH_DIRS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), name) + os.sep
+                    for name in ('nodes', 'integration'))
 
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        if str(item.path).startswith(_NODES_DIR + os.sep):
+        if str(item.path).startswith(_GRAPH_DIRS):
             item.add_marker(pytest.mark.rclpy)
     if RCLPY_MISSING is None:
         return

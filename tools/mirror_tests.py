@@ -21,12 +21,13 @@ moved whole to the first name given, then split by hand (test by test, the names
 their prefixes). Unit tests mirror ``katana_sm/``; the tests of a whole graph go to
 ``test/integration``; the tests of the package as a whole (lint, layers, docs, launch
 files, profiles) stay at the top, and so do the helpers several folders share
-(``cyclone_peer.py``, ``vision_nodes_support.py``). After moving, three things need an edit:
-``test/conftest.py``'s ``_NODES_DIR`` (the rclpy marker) must cover ``test/integration``
-too, the helper imports (``from nodes_support ...``, ``from test_package ...``,
-``from test_bag_support ...``) need the helpers' folders on ``sys.path`` (pytest's
-default import mode puts only each test file's own folder there: one ``pythonpath``
-line in setup.cfg's ``[tool:pytest]`` does it), and, as the folders have no
+(``cyclone_peer.py``, ``vision_nodes_support.py``). What the move needed besides (done
+with it): ``test/conftest.py`` marks ``test/integration`` ``rclpy`` as it does
+``test/nodes``; the node fixtures moved from ``test/nodes/conftest.py`` into
+``test/nodes/node_fixtures.py``, which the conftests of both folders import; the helper
+imports (``from nodes_support ...``, ``from bag_support ...``) find the helpers' folders
+through the ``pythonpath`` line of setup.cfg's ``[tool:pytest]`` (pytest's default import
+mode puts only each test file's own folder on ``sys.path``); and, as the folders have no
 ``__init__.py``, no two test files may share a basename (checked below).
 
     .venv/bin/python tools/mirror_tests.py            # print
@@ -58,6 +59,8 @@ MOVES = {
     'test/test_selection.py': 'test/core/test_selection.py',
     'test/test_strategies.py': 'test/core/test_strategies.py',
     'test/test_workspace.py': 'test/core/test_workspace.py',
+    'test/test_combined.py': 'test/core/test_combined.py',
+    'test/test_view.py': 'test/core/test_view.py',
     # experiments/
     'test/test_analyze.py': 'test/experiments/test_analyze.py',
     'test/test_katana_experiment.py': 'test/experiments/test_katana_experiment.py',
@@ -99,6 +102,7 @@ SPLITS = {
     'test/test_reaching.py': {
         'test/core/test_reaching.py': 'the batched policies and runs (most of it)',
         'test/core/test_oracle.py': 'test_oracle_*',
+        'test/core/test_metrics.py': 'the error statistics and the recovery',
     },
     'test/test_katana.py': {
         'test/core/test_katana.py': 'the kinematics',

@@ -45,20 +45,34 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
+#: The tests of the models, one file each since test/ mirrors the package (they were one
+#: file, test_models.py, when the mutations below were first counted): each model's
+#: mutations run all of them, first its own.
+_MODELS = ['test/core/test_absolute.py', 'test/core/test_dsm.py',
+           'test/core/test_reinforcement.py', 'test/core/test_nearest_inverse.py',
+           'test/core/test_models.py']
+
+
+def _first(own, tests):
+    return [own] + [test for test in tests if test != own]
+
+
 #: The tests that concern each file under mutation.
 TESTS = {
-    'katana_sm/core/absolute.py': ['test/test_models.py', 'test/test_reaching.py'],
-    'katana_sm/core/dsm.py': ['test/test_models.py', 'test/test_reaching.py',
-                              'test/test_checkpoint.py'],
-    'katana_sm/core/reinforcement.py': ['test/test_models.py', 'test/test_reaching.py',
-                                        'test/test_checkpoint.py'],
-    'katana_sm/core/selection.py': ['test/test_selection.py', 'test/test_models.py'],
-    'katana_sm/core/controller.py': ['test/test_controller.py', 'test/test_workspace.py',
-                                     'test/test_joints.py'],
-    'katana_sm/core/workspace.py': ['test/test_workspace.py'],
-    'katana_sm/core/joints.py': ['test/test_joints.py', 'test/test_controller.py'],
-    'katana_sm/core/recorder.py': ['test/test_recorder.py'],
-    'katana_sm/ros/bag.py': ['test/test_bag_record.py'],
+    'katana_sm/core/absolute.py': _first('test/core/test_absolute.py', _MODELS)
+    + ['test/core/test_reaching.py'],
+    'katana_sm/core/dsm.py': _first('test/core/test_dsm.py', _MODELS)
+    + ['test/core/test_reaching.py', 'test/core/test_checkpoint.py'],
+    'katana_sm/core/reinforcement.py': _first('test/core/test_reinforcement.py', _MODELS)
+    + ['test/core/test_reaching.py', 'test/core/test_checkpoint.py'],
+    'katana_sm/core/selection.py': ['test/core/test_selection.py'] + _MODELS,
+    'katana_sm/core/controller.py': ['test/core/test_controller.py',
+                                     'test/core/test_workspace.py',
+                                     'test/core/test_joints.py'],
+    'katana_sm/core/workspace.py': ['test/core/test_workspace.py'],
+    'katana_sm/core/joints.py': ['test/core/test_joints.py', 'test/core/test_controller.py'],
+    'katana_sm/core/recorder.py': ['test/core/test_recorder.py'],
+    'katana_sm/ros/bag.py': ['test/ros/test_bag.py'],
 }
 
 

@@ -32,7 +32,7 @@ import numpy as np
 # (u + 0.5, v - 0.5): half a column right and half a row up, so a principal
 # point taken at face value is one row off between the two axes' conventions.
 # Measured from the centroids of rendered spheres and from back-projecting the
-# rendered floor (test_sim_camera.py checks both); the projection matrix below
+# rendered floor (test/sim/test_camera.py checks both); the projection matrix below
 # compensates, so images obey the published K exactly.
 TINY_RENDERER_ROW_OFFSET_PX = -0.5
 TINY_RENDERER_COL_OFFSET_PX = 0.5

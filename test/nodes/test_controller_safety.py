@@ -23,7 +23,7 @@ parameters: no joint goes past a limit or over its speed limit, and the arm is t
 to stop. Stop latencies are measured on this process's clock (receive times) and
 printed; the bounds asserted are behaviour (a stop came, after the cause) with room
 for a loaded machine; the rule itself (timeout plus one period) is proven on a fake
-clock in ``test/test_controller.py``.
+clock in ``test/core/test_controller.py``.
 """
 
 import os

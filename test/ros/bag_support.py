@@ -32,7 +32,8 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+#: test/, where the publisher's helper (cyclone_peer) is; the source tree above it.
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROOT = os.path.dirname(HERE)
 DOMAIN_OFFSET = 50
 TEST_DOMAIN_ID = dds_config.private_domain_id(DOMAIN_OFFSET)

@@ -19,7 +19,7 @@ from katana_sm.core.katana import KatanaArm
 from katana_sm.sim.world import PybulletKatana
 import numpy as np
 import pytest
-from test_sim_description import closed_form_tcp, LOWER, LOWER_400, SPEED, UPPER, UPPER_400
+from test_description import closed_form_tcp, LOWER, LOWER_400, SPEED, UPPER, UPPER_400
 
 
 @pytest.fixture

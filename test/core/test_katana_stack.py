@@ -27,7 +27,7 @@ from katana_sm.ros.params import load_params_file
 import numpy as np
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 #: The stack's arm is the 400 6M180.
 ARM_400 = VARIANTS[400]
 MID = KatanaArm(variant=400).mid_posture()

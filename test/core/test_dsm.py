@@ -12,15 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The three strategies as SPEC reads them: learning, acting, and their options."""
+"""The dynamic sensory-motor strategy (DSM): recruitment, its laws, acting, checkpoints."""
 
-from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
 from katana_sm.core.babbling import RandomBabbling
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor, local_linear_laws
 from katana_sm.core.katana import KatanaArm
-from katana_sm.core.models import build_model
-from katana_sm.core.nearest_inverse import NearestInverse
-from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
 from katana_sm.core.saw import nearest_k
 from katana_sm.core.toy import ToyArm
 import numpy as np
@@ -44,62 +40,6 @@ def babble_linear(body, models, steps, rng, one_joint=False):
             m.learn(theta, command, x)
         theta = body.step(theta, command)
     return theta
-
-
-def test_as_recruits_where_no_neuron_is_vigilant_enough():
-    body = ToyArm()
-    model = AbsoluteStrategy(body.space, ASConfig(vigilance=0.9))
-    for x in (0.0, 0.05, 0.09, 0.11, 0.3):
-        model.learn([x], [0.0], [x])
-    # 0.05 and 0.09 are within 0.1 of the neuron at 0: only 0.11 and 0.3 recruit
-    assert model.n_neurons == 3
-
-
-def test_as_every_step_update_tracks_a_changed_body_but_recruit_only_does_not():
-    body = ToyArm()
-    every = AbsoluteStrategy(body.space, ASConfig(vigilance=0.9))
-    literal = AbsoluteStrategy(body.space, ASConfig(vigilance=0.9, update='recruit_only'))
-    for m in (every, literal):
-        m.learn([0.2], [0.0], [0.5])
-        m.learn([0.6], [0.0], [0.5])  # same view, new posture (a tool)
-    assert every.goal([0.5])[0] == pytest.approx(0.6)
-    assert literal.goal([0.5])[0] == pytest.approx(0.2)
-
-
-def test_as_steps_each_joint_toward_its_goal_and_stops_in_the_dead_band(linear_body):
-    model = AbsoluteStrategy(linear_body.space, ASConfig(vigilance=0.99))
-    goal = np.array([0.5, -0.5])
-    model.learn(goal, np.zeros(2), linear_body.forward(goal))
-    target = linear_body.forward(goal)
-    assert model.act(np.zeros(2), linear_body.forward(np.zeros(2)), target).tolist() == [1, -1]
-    near = goal + np.array([0.004, -0.02])
-    assert model.act(near, linear_body.forward(near), target).tolist() == [0, 1]
-
-
-def test_as_adaptive_magnitude_shrinks_only_the_last_step_onto_the_goal(linear_body):
-    model = AbsoluteStrategy(linear_body.space, ASConfig(vigilance=0.99, magnitude='adaptive'))
-    goal = np.array([0.5, -0.5])
-    model.learn(goal, np.zeros(2), linear_body.forward(goal))
-    target = linear_body.forward(goal)
-    # Far from the goal a whole step; 0.7 of a step from it, 0.7 of a step.
-    assert model.act(np.zeros(2), linear_body.forward(np.zeros(2)), target).tolist() == [1, -1]
-    near = goal + np.array([0.007, -0.02])
-    np.testing.assert_allclose(model.act(near, linear_body.forward(near), target), [-0.7, 1.0],
-                               rtol=1e-9)
-
-
-def test_as_refuses_a_checkpoint_whose_associations_do_not_fit_its_neurons(linear_body):
-    model = AbsoluteStrategy(linear_body.space)
-    model.learn(np.zeros(2), np.zeros(2), linear_body.forward(np.zeros(2)))
-    state = dict(model.state_dict())
-    state['assoc'] = np.zeros((2, 2))  # two associations for one neuron
-    with pytest.raises(ValueError, match='assoc has shape'):
-        AbsoluteStrategy.from_state_dict(state)
-
-
-def test_as_without_neurons_does_not_move(linear_body):
-    model = AbsoluteStrategy(linear_body.space)
-    assert model.act(np.zeros(2), np.zeros(2), np.ones(2)).tolist() == [0, 0]
 
 
 def test_dsm_learns_a_law_in_one_shot_at_recruitment():
@@ -446,74 +386,3 @@ def test_dsm_fits_its_layers_in_one_batch_as_one_by_one():
             checked += 1
         assert [f[0] for f in fits] == sorted(f[0] for f in fits)
     assert checked > 100 and mixed > 0
-
-
-def test_nearest_inverse_remembers_every_sample_and_goes_to_the_nearest_posture(linear_body):
-    model = NearestInverse(linear_body.space)
-    for theta in ([0.1, 0.2], [-0.4, 0.3], [0.3, -0.3]):
-        model.learn(np.array(theta), np.zeros(2), linear_body.forward(np.array(theta)))
-    assert model.n_neurons == 3
-    target = linear_body.forward(np.array([-0.39, 0.31]))
-    np.testing.assert_allclose(model.goals(target)[0], [-0.4, 0.3])
-    theta = linear_body.mid_posture()
-    command = model.act(theta, linear_body.forward(theta), target)
-    np.testing.assert_allclose(command, np.clip((np.array([-0.4, 0.3]) - theta)
-                                                / linear_body.space.step, -1, 1))
-    again = NearestInverse.from_state_dict(model.state_dict())
-    np.testing.assert_array_equal(again.goals(target), model.goals(target))
-
-
-def test_rl_same_seed_same_commands():
-    body = ToyArm()
-    runs = []
-    for _ in range(2):
-        model = ReinforcementStrategy(body.space, RLConfig(), rng=np.random.default_rng(7))
-        theta, out = np.array([0.5]), []
-        for _ in range(100):
-            c = model.act(theta, body.forward(theta), [0.9])
-            out.append(c[0])
-            theta = body.step(theta, c)
-        runs.append(out)
-    assert runs[0] == runs[1]
-
-
-def test_rl_reward_toward_target_strengthens_the_rewarded_direction():
-    body = ToyArm()
-    model = ReinforcementStrategy(body.space, RLConfig(reward='progress', noise=0.0),
-                                  rng=np.random.default_rng(0))
-    model.weights = np.array([0.6])  # commands +1
-    theta = np.array([0.2])
-    for _ in range(5):
-        theta = body.step(theta, model.act(theta, body.forward(theta), [0.8]))
-    assert model.weights[0] > 0.6
-
-
-@pytest.mark.parametrize('start', ['reset', 'start_trial'])
-def test_rl_reset_and_a_new_trial_forget_the_weights_and_the_last_distance(start):
-    body = ToyArm()
-    model = ReinforcementStrategy(body.space, RLConfig(), rng=np.random.default_rng(0))
-    model.act([0.0], [0.0], [0.5])
-    model.weights = np.array([3.0])
-    getattr(model, start)()
-    assert model.weights.tolist() == [0.0]
-    # No distance from before: the first act of the trial learns nothing.
-    model.act([0.0], [0.4], [0.5])
-    assert model.weights.tolist() == [0.0]
-
-
-def test_rl_requires_a_generator():
-    with pytest.raises(TypeError, match='Generator'):
-        ReinforcementStrategy(ToyArm().space, rng=np.random.RandomState(0))
-
-
-def test_build_model_builds_each_name_s_class_with_the_space_and_config_given():
-    space = ToyArm().space
-    for name, cls, config in (('AS', AbsoluteStrategy, ASConfig(vigilance=0.123)),
-                              ('DSM', DynamicSensoryMotor, DSMConfig(vigilance=0.123)),
-                              ('RL', ReinforcementStrategy, RLConfig(threshold=0.123))):
-        model = build_model(name, space, config, rng=np.random.default_rng(0))
-        assert type(model) is cls, name
-        assert model.space is space and model.config == config, name
-    assert type(build_model('NN', space)) is NearestInverse
-    with pytest.raises(ValueError, match='unknown model'):
-        build_model('SVM', space)

@@ -24,6 +24,7 @@ recorder beside it): each bag analyses to the live recorder's numbers on its own
 import json
 import os
 
+from bag_support import loopback_domain, read_csv, SHORT_YAML, STORE, TEST_DOMAIN_ID
 from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M
 from katana_sm.core.strategies import names, STRATEGIES
 from katana_sm.experiments.analyze import analyze
@@ -32,8 +33,6 @@ from katana_sm.ros import bag
 from katana_sm.ros.bag_read import _scan_mcap, open_bag
 import numpy as np
 import pytest
-from test_bag_support import loopback_domain, read_csv, SHORT_YAML, STORE, \
-    TEST_DOMAIN_ID
 import yaml
 
 pytestmark = [pytest.mark.rclpy, pytest.mark.timeout(180)]
@@ -274,7 +273,7 @@ def test_the_learned_clouds_are_in_the_bag_at_each_evaluation(mcap_run):
 
 def viewer_files():
     """Return ``(topics, fixed frames, TF prefixes)`` the RViz2 and Foxglove files name."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     with open(os.path.join(root, 'config', 'katana_sm.rviz'), encoding='utf-8') as stream:
         rviz = yaml.safe_load(stream)['Visualization Manager']
     with open(os.path.join(root, 'config', 'foxglove_layout.json'), encoding='utf-8') as stream:

@@ -26,11 +26,11 @@ import re
 import signal
 import time
 
+from bag_support import PUBLISHER, read_log, start, stop, STORE
 from katana_sm.ros import bag
 from katana_sm.ros.bag import record_main
 from katana_sm.ros.bag_read import open_bag
 import pytest
-from test_bag_support import PUBLISHER, read_log, start, stop, STORE
 
 pytestmark = [pytest.mark.rclpy, pytest.mark.timeout(90)]
 

@@ -21,11 +21,11 @@ import shutil
 import subprocess
 import sys
 
+from bag_support import diagnostics, ROOT, STORE, synthetic_run, write_bag
 from katana_sm.experiments.analyze import AnalysisError, analyze, analyze_main
 from katana_sm.ros.bag_read import BagError, open_bag
 import numpy as np
 import pytest
-from test_bag_support import diagnostics, ROOT, STORE, synthetic_run, write_bag
 
 
 @pytest.fixture(scope='module')
@@ -97,7 +97,7 @@ def test_a_real_time_bag_is_measured_with_the_hand_sample_nearest_each_stop(tmp_
 
 def test_the_live_recorders_feed_and_the_bag_analysis_give_the_same_rows(tmp_path):
     from katana_sm.metrics_feed import MetricsFeed
-    from test_bag_support import ARMS
+    from bag_support import ARMS
 
     messages, _ = synthetic_run(hand_offsets_ns=REAL_TIME_OFFSETS_NS)
     live = MetricsFeed(ARMS)

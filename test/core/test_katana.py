@@ -14,13 +14,11 @@
 
 """The Katana's kinematics: conventions, variants, Jacobian, sensor box, inverse kinematics."""
 
-from katana_sm.core.config import ConfigError, override
-from katana_sm.core.defaults import ArmConfig
+from katana_sm.core.config import ConfigError
 from katana_sm.core.katana import (DEFAULT_TOOL_LENGTH_M, FOREARM_M, JOINT_HIGH, JOINT_LOW,
                                    JOINT_NAMES, KATANA_LINKS_M, katana_space, KatanaArm,
                                    SHOULDER_HEIGHT_M, SHOULDER_M, UPPER_ARM_M, VARIANTS,
-                                   workspace_box,
-                                   WRIST_TO_TCP_M)
+                                   workspace_box, WRIST_TO_TCP_M)
 import numpy as np
 import pytest
 
@@ -88,29 +86,6 @@ def test_the_variants_differ_in_the_forearm_and_keep_their_published_limits():
     assert large.with_tool(0.15).reach_m == pytest.approx(0.19 + 0.191 + 0.3028 + 0.15)
     assert workspace_box(variant=400)[1][0] == pytest.approx(0.19 + 0.191 + 0.3028 + 0.16)
     assert katana_space(variant=400) == large.space
-
-
-def test_an_unknown_variant_is_refused_naming_the_key():
-    with pytest.raises(ConfigError, match=r"'arm.variant'.*300, 400.*'450'"):
-        KatanaArm(variant='450')
-    # The command line's text names the variant too.
-    assert override(ArmConfig(), {'variant': '400'}).variant == 400
-    with pytest.raises(ConfigError, match=r"'arm.variant'.*expected an integer, got 'big'"):
-        override(ArmConfig(), {'variant': 'big'}, prefix='arm.')
-    with pytest.raises(ConfigError, match=r"'arm.variant'"):
-        override(ArmConfig(), {'variant': '6m90'}, prefix='arm.')
-
-
-def test_the_arm_config_builds_its_variant_and_takes_a_geometry_on_top():
-    assert ArmConfig().body().links == KATANA_LINKS_M
-    large = override(ArmConfig(), {'variant': 400}).body()
-    assert large.variant.name == 400 and large.links[2] == 0.191
-    # A link length of 0 is the variant's; another one changes that link only.
-    custom = override(ArmConfig(), {'variant': 400, 'hand_m': '0.25'})
-    assert custom.links == (0.2015, 0.19, 0.191, 0.25)
-    assert custom.body().space.joint_high == VARIANTS[400].joint_high
-    with pytest.raises(ConfigError, match=r"'arm.forearm_m'"):
-        override(ArmConfig(), {'forearm_m': '-0.1'}, prefix='arm.')
 
 
 #: The two Katanas' geometries and two others (shoulder height, upper arm, forearm, hand; m).

@@ -12,19 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Reaching tasks, the batched runners against the models' own act, the oracle, metrics."""
+"""Reaching tasks, and the batched runners against the models' own act."""
 
 from katana_sm.core.absolute import AbsoluteStrategy, ASConfig
 from katana_sm.core.babbling import RandomBabbling
 from katana_sm.core.dsm import DSMConfig, DynamicSensoryMotor, nearest_l1, support_tree
 from katana_sm.core.katana import DEFAULT_TOOL_LENGTH_M, KatanaArm, SHOULDER_M
-from katana_sm.core.metrics import error_stats, mean_spread, recovery_steps
 from katana_sm.core.nearest_inverse import NearestInverse
-from katana_sm.core.oracle import Oracle, OracleConfig
+from katana_sm.core.oracle import Oracle
 from katana_sm.core.reaching import (ASBatch, batch_policy, DSMBatch, LoopPolicy,
-                                     make_continuous_task, make_static_task, NNBatch,
-                                     OracleBatch, RLBatch, run_continuous, run_continuous_batch,
-                                     run_static, run_static_batch, scale_points, StaticTask)
+                                     make_continuous_task, make_static_task, NNBatch, OracleBatch,
+                                     RLBatch, run_continuous, run_continuous_batch, run_static,
+                                     run_static_batch, scale_points, StaticTask)
 from katana_sm.core.reinforcement import ReinforcementStrategy, RLConfig
 import numpy as np
 import pytest
@@ -332,45 +331,3 @@ def test_loop_policy_serves_any_model(arm, short_task):
     oracle = Oracle(arm)
     same(run_continuous_batch(LoopPolicy([oracle]), arm, short_task),
          run_continuous_batch(OracleBatch(oracle, 1), arm, short_task))
-
-
-def test_oracle_with_every_command_reaches_static_targets_within_millimetres(arm):
-    task = make_static_task(arm, np.random.default_rng(7), n_targets=100)
-    oracle = Oracle(arm, OracleConfig(select='exhaustive'))
-    errors = run_static_batch(OracleBatch(oracle, task.n_targets), arm, task)
-    stats = error_stats(errors)
-    assert stats['within'] >= 0.85 and stats['median'] < 0.003
-
-
-def test_oracle_follows_its_body_when_the_tool_is_added(arm, short_task):
-    tool = arm.with_tool(DEFAULT_TOOL_LENGTH_M)
-    oracle = Oracle(arm)
-    theta = arm.mid_posture()
-    np.testing.assert_allclose(oracle.moves(theta), arm.jacobian(theta).T * 0.01,
-                               atol=SAME_M)
-    oracle.body = tool
-    np.testing.assert_allclose(oracle.moves(theta), tool.jacobian(theta).T * 0.01,
-                               atol=SAME_M)
-
-
-def test_error_statistics_and_spread_over_seeds():
-    stats = error_stats([0.001, 0.002, 0.004, 0.010], within=0.005)
-    assert stats['mean'] == pytest.approx(0.00425)
-    assert stats['median'] == pytest.approx(0.003)
-    assert stats['within'] == 0.75
-    assert stats['p90'] == pytest.approx(np.percentile([0.001, 0.002, 0.004, 0.010], 90))
-    # Lost: strictly beyond the threshold (50 mm by default).
-    assert stats['lost'] == 0.0
-    assert error_stats([0.001, 0.05, 0.0500001, 0.3])['lost'] == 0.5
-    assert error_stats([0.001, 0.02, 0.03, 0.3], lost=0.025)['lost'] == 0.5
-    assert mean_spread([1.0, 3.0]) == {'mean': 2.0, 'spread': pytest.approx(2 ** 0.5),
-                                       'count': 2}
-    assert mean_spread([None, 4.0]) == {'mean': 4.0, 'spread': 0.0, 'count': 1}
-    assert mean_spread([None]) == {'mean': None, 'spread': None, 'count': 0}
-
-
-def test_recovery_counts_babbling_steps_until_within_the_factor():
-    steps = [100, 200, 300, 400]
-    assert recovery_steps(steps, [9.0, 4.0, 2.0, 1.0], 100, 2.0, 1.5) == 200
-    assert recovery_steps(steps, [2.5, 4.0, 2.0, 1.0], 100, 2.0, 1.5) == 0
-    assert recovery_steps(steps, [9.0, 9.0, 9.0, 9.0], 100, 2.0, 1.5) is None

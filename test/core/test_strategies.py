@@ -235,8 +235,8 @@ def test_its_controller_is_a_console_script_of_the_one_controller_module(strateg
 
 
 def test_it_has_a_section_in_the_strategies_page_naming_every_parameter(strategy):
-    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), 'docs',
-                        'strategies.md')
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    path = os.path.join(root, 'docs', 'strategies.md')
     with open(path, encoding='utf-8') as stream:
         page = stream.read()
     sections = page.split('\n## ')
