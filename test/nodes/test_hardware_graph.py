@@ -22,18 +22,24 @@ model:=dsm`` start) on rclpy in real time, against ``arm_sim`` with
 ``/joint_states`` with seven joints, ``/arm_controller/joint_trajectory``, and the
 true ``/hand_position`` standing in for the camera tracker). What a test must set
 beside it: its domain, its output directory, the wrist roll where the arm leaves it
-(0.3 rad, so that holding it is not holding zero) and a protocol compressed to what
-``make test`` can afford at 7 Hz (:data:`SHORT_YAML`). Then, the protocol done and
+(0.3 rad, so that holding it is not holding zero), a protocol compressed to what
+``make test`` can afford (:data:`SHORT_YAML`) and the rate: the graph's ``rate_hz``
+argument and the stack's at 21 Hz (:data:`RATE_HZ`), three times the stack's 7 Hz, so
+that its 448 periods take 21 s, not 64. The 7 Hz defaults have their own tests: the
+graph's in ``test/test_launch_files.py``, the stack's joint states at 7 Hz in
+``test/integration/test_stack_emulation.py``, three stacks at 7 Hz in
+``test_paper_graph_stack.py``. Then, the protocol done and
 the babbling still running: the babbling frozen (a stale input), then the controller
 sent SIGTERM, as issue 13's safety tests do against the forward-controller arm.
 Last, the graph's controller and babbling, three arguments away (``interface:=velocity
 rate_hz:=50 joints:=model``), drive today's other arm: ``arm_sim`` behind a forward
 velocity controller over four joints.
 
-The bounds come from runs on this 2-core machine shared with other engineers'
+The bounds come from runs at 7 Hz on this 2-core machine shared with other engineers'
 work (load 5 to 35): 445-455 trajectories accepted, none refused, in 72-77 s; DSM's
 error 272 mm before babbling (the harness's too: the same task) and 37.4-75.4 mm after
-(docs/hardware.md gives the numbers and the commands).
+(docs/hardware.md gives the numbers and the commands). At 21 Hz: see
+:func:`test_the_hand_reaches_the_targets`.
 """
 
 import csv
@@ -56,18 +62,21 @@ pytestmark = pytest.mark.timeout(400)
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 STACK_YAML = os.path.join(ROOT, 'config', 'katana_stack.yaml')
-PERIOD_S = 1.0 / 7.0
+#: The rate of this graph and its stack (Hz): the stack's 7 Hz, three times faster.
+RATE_HZ = 21.0
+PERIOD_S = 1.0 / RATE_HZ
 #: The controller's input timeout: ten control periods.
 TIMEOUT_S = 10 * PERIOD_S
 WRIST_ROLL_RAD = 0.3
 ARM_YAML = f"""
 /**/arm_sim:
   ros__parameters:
+    rate_hz: {RATE_HZ}
     stack:
       other_positions: [{WRIST_ROLL_RAD}, 0.0, 0.0]
 """
 #: 280 babbling steps, evaluations at 0 and 280 of 84 iterations and 3 stops: 448
-#: control periods, 64 s at 7 Hz; no tool.
+#: control periods, 21 s at 21 Hz (64 s at 7 Hz); no tool.
 STEPS, ITERATIONS, STOPS = 280, 84, 3
 EVALUATIONS = (0, STEPS)
 SHORT_YAML = f"""
@@ -102,7 +111,8 @@ def run_hardware_graph(tmp, arguments=None, protocol_yaml=SHORT_YAML, timeout_s=
     """
     Run the hardware graph against the emulated stack; then freeze babbling, SIGTERM.
 
-    :param arguments: the graph's launch arguments (default: ``model:=dsm`` only).
+    :param arguments: the graph's launch arguments (default: ``model:=dsm`` and
+        ``rate_hz:=`` :data:`RATE_HZ`).
     :param protocol_yaml: a params file's text given after the graph's own files.
     :param timeout_s: how long the protocol may take.
     :return: what the probe received, the times of each act, exit codes, logs, CSV rows.
@@ -119,7 +129,8 @@ def run_hardware_graph(tmp, arguments=None, protocol_yaml=SHORT_YAML, timeout_s=
     stack = NodeProcess(NodeSpec('katana_sm.nodes.arm_sim',
                                  params_files=(STACK_YAML, str(tmp / 'arm.yaml'))),
                         tmp / 'arm_sim.log')
-    specs = graphs.graph('hardware', arguments=arguments or {'model': 'dsm'},
+    arguments = arguments or {'model': 'dsm', 'rate_hz': str(RATE_HZ)}
+    specs = graphs.graph('hardware', arguments=arguments,
                          params_files=(str(tmp / 'short.yaml'),), csv_path=str(csv_path))
     nodes = {}
     out = {'states': states, 'diags': diags, 'sent': sent, 'specs': specs}
@@ -182,12 +193,12 @@ def test_the_graph_runs_the_protocol_and_the_stack_accepts_every_trajectory(hard
     assert run['code'] == 0, run['logs']['reaching_task']
     assert 'protocol done' in run['logs']['reaching_task']
     assert ('protocol: 280 babbling steps and 2 evaluations of 84 iterations, 448 periods '
-            '(0.02 h at 7 Hz)') in run['logs']['reaching_task']
+            '(0.01 h at 21 Hz)') in run['logs']['reaching_task']
     said = stack_diagnostics(run, run['protocol_end_s'])
     accepted, refused = int(said['trajectories_accepted']), int(said['trajectories_refused'])
     periods = STEPS + len(EVALUATIONS) * ITERATIONS
-    print(f"\nhardware graph, real time at 7 Hz: {run['wall_s']:.1f} s for {periods} periods; "
-          f'{accepted} trajectories accepted, {refused} refused')
+    print(f"\nhardware graph, real time at {RATE_HZ:g} Hz: {run['wall_s']:.1f} s for "
+          f'{periods} periods; {accepted} trajectories accepted, {refused} refused')
     assert refused == 0, said
     # Every babbling step and reaching iteration is a cycle, a trajectory each.
     assert accepted >= 0.8 * periods, (said, run['logs']['dsm_controller'])
