@@ -64,11 +64,17 @@ def test_same_seed_gives_identical_arrays():
                               a['evaluations'][-1]['errors']['DSM'])
 
 
+#: TINY's shape (evaluations before the tool, at it and after) at a quarter of its length:
+#: what a pool must reproduce bit for bit does not depend on how long the runs are.
+POOLED = {'steps': 300, 'tool.at_step': 200, 'eval.every': 100, 'eval.iterations': 100,
+          'eval.stops': 4, 'eval.static_targets': 5, 'eval.static_steps': 20}
+
+
 @pytest.mark.parametrize('protocol', ['continuous', 'static'])
 def test_evaluations_in_a_pool_give_the_results_of_one_process_bit_for_bit(protocol):
     import concurrent.futures
     import multiprocessing
-    config = katana.make_config({**TINY, 'eval.protocol': protocol}, profile='best')
+    config = katana.make_config({**POOLED, 'eval.protocol': protocol}, profile='best')
     alone = katana.run_seed(config, 0)
     seen, jobs, streams = [], [], []
 
