@@ -44,6 +44,25 @@ SHORT_YAML = """
       at_step: 100000
 """
 EVALUATIONS = (0, 300, 600)
+#: The lock-step graph's own protocol, half of :data:`SHORT` (which the real-time and
+#: best-profile graphs keep, their bounds measured with it): 300 babbling steps, an
+#: evaluation every 150 of 120 iterations and 8 stops. Lock-step numbers are the
+#: harness's exactly at any length; the harness halves AS's and DSM's step-0 error by
+#: step 150 and 300 here too (seed 0, mm: 308 at step 0; AS 52 and 75, DSM 27 and 27).
+LOCKSTEP = {'steps': 300, 'eval.every': 150, 'eval.iterations': 120, 'eval.stops': 8,
+            'tool.at_step': 100000}
+LOCKSTEP_YAML = """
+/reaching_task:
+  ros__parameters:
+    steps: 300
+    eval:
+      every: 150
+      iterations: 120
+      stops: 8
+    tool:
+      at_step: 100000
+"""
+LOCKSTEP_EVALUATIONS = (0, 150, 300)
 
 
 def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None):
@@ -85,7 +104,7 @@ def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None):
 
 def run_short_graph(tmp, env_of=None, timeout_s=200.0):
     """Run the shortened lock-step graph to its end (see :func:`run_paper_graph`)."""
-    return run_paper_graph(tmp, {'short.yaml': SHORT_YAML}, timeout_s, env_of)
+    return run_paper_graph(tmp, {'short.yaml': LOCKSTEP_YAML}, timeout_s, env_of)
 
 
 @pytest.fixture(scope='module')
@@ -108,7 +127,7 @@ def test_the_conductor_runs_the_protocol_to_its_end_and_every_node_stops_cleanly
 def test_the_csv_has_one_row_per_model_and_evaluation_with_every_stop_measured(graph_run):
     rows = graph_run['rows']
     assert sorted((int(r['step']), r['model']) for r in rows) == sorted(
-        (step, model) for step in EVALUATIONS for model in names())
+        (step, model) for step in LOCKSTEP_EVALUATIONS for model in names())
     for row in rows:
         assert (row['stops'], row['missing'], row['tool']) == ('8', '0', 'False'), row
         assert np.isfinite(float(row['mean_m']))
@@ -120,14 +139,15 @@ def test_babbling_then_reaching_lowers_the_error_of_as_and_dsm(graph_run):
         # At step 0 nothing is learned: the arm does not move, no neuron.
         assert rows[0]['neurons'] == '0'
         first = float(rows[0]['mean_m'])
-        for step in EVALUATIONS[1:]:
+        for step in LOCKSTEP_EVALUATIONS[1:]:
             assert int(rows[step]['neurons']) > 0, (model, rows[step])
             assert float(rows[step]['mean_m']) < 0.5 * first, (model, step, rows)
 
 
 def test_the_graph_reaches_as_the_lock_step_harness_does_on_the_same_seed(graph_run):
     # Every strategy, RL too: each evaluation draws from its trial generator in both.
-    config = make_config(dict(SHORT, **{'eval.static_targets': 2, 'eval.static_steps': 2}))
+    config = make_config(dict(LOCKSTEP, **{'eval.static_targets': 2,
+                                           'eval.static_steps': 2}))
     harness = {(ev['step'], model): ev for ev in run_seed(config)['evaluations']
                for model in names()}
     for model in names():

@@ -15,7 +15,7 @@
 """
 The paper's graph, shortened, in real time: every stop measured, numbers like lock-step's.
 
-The protocol of ``test_graph_learning`` (600 babbling steps, evaluations at 0, 300
+The protocol ``SHORT`` of ``test_graph_learning`` (600 babbling steps, evaluations at 0, 300
 and 600 of 240 iterations and 8 stops), every node on its own timer at 50 Hz, the
 recorder measuring each stop with the hand sample nearest its stamp (within 0.05 s).
 
