@@ -23,8 +23,10 @@ Real time is not lock-step: a command may land a period late or be held a period
 longer, so the models learn from a slightly different stream than the harness's. The
 bounds below come from 17 runs on this 2-core machine while other engineers' tests
 ran (load 7 to 14), at 100 and 50 Hz, after the controller stopped pairing a posture
-with the previous period's hand. Against the harness on the same seed (AS 41 and 69
-neurons, 47.9 mm at 300 and 600 steps; DSM 81 and 117 neurons, 15.5 mm):
+with the previous period's hand, against the harness on the same seed as it was then
+(AS 41 and 69 neurons, 47.9 mm at 300 and 600 steps; DSM 81 and 117 neurons, 15.5 mm;
+since the wrist-pitch fix it gives AS 35 and 75 neurons, 43.6 mm; DSM 64 and 98
+neurons, 92.3 mm; COMBINED 99 and 173, 51.3 and 46.6 mm; the bounds are relative):
 
 - AS: neurons 36-43 and 64-75 (-12 % to +9 %), error 36.9-61.3 mm (-23 % to +28 %);
 - DSM: neurons 73-117 and 114-173 (-10 % to +48 %), half the runs exactly 81 at 300;
