@@ -39,6 +39,17 @@ and Steil's goal babbling, so every goal is sought from the same place;
 ``goal_tolerance_m`` ends a goal as soon as the hand is that near. The step
 budget is the same; only where the steps go changes.
 
+Goals sought from home never reach where a long random walk folds the arm, which is
+where the continuous task goes. ``sweep_share`` (an extension, 0 = off) gives that
+share of the goal babbler's steps to **joint-space sweeps** instead: a private random
+walk of the joints (the random babbling's own law, ``sweep_walk`` steps at a time,
+never executed) picks a posture, and the arm moves its joints straight there, every
+joint at once, with the goals' noise mixed in. The walk goes on from where it stopped,
+so its postures spread as the task's random walk does; the sweep starts from wherever
+the arm is and is not followed by the way home, so the next goal is sought from a
+folded posture. A sweep starts in place of a goal whenever the steps swept so far are
+short of the share of all steps, so the share holds to within one sweep.
+
 All randomness comes from one seeded ``numpy.random.Generator``.
 """
 
@@ -69,6 +80,11 @@ class BabblingConfig:
         of it (world units; 0 = never, ``goal`` only).
     :param goal_models: the learners that seek goals with their own actions (``goal``
         only); the others learn from the random babbling.
+    :param sweep_share: share of the goal babbler's steps spent on joint-space sweeps
+        (``goal`` only; 0 = none, the default).
+    :param sweep_walk: steps of the private random walk between two sweeps' postures.
+    :param sweep_steps_max: longest sweep (steps); it ends there even if the posture is
+        not reached.
     """
 
     hold_min: int = 1
@@ -82,6 +98,9 @@ class BabblingConfig:
     goal_tolerance_m: float = 0.0
     goal_models: typing.Tuple[str, ...] = dataclasses.field(
         default_factory=lambda: tuple(s.name for s in _exploring()))
+    sweep_share: float = 0.0
+    sweep_walk: int = 300
+    sweep_steps_max: int = 400
 
     def __post_init__(self):
         check_range('hold_min', self.hold_min, 1, 1_000_000)
@@ -97,7 +116,11 @@ class BabblingConfig:
         check_range('goal_tolerance_m', self.goal_tolerance_m, 0.0, 10.0)
         for name in self.goal_models:
             check_choice('goal_models', name, tuple(s.name for s in _exploring()))
-        for name in ('hold_min', 'hold_max', 'dwell', 'goal_every'):
+        check_range('sweep_share', self.sweep_share, 0.0, 1.0)
+        check_range('sweep_walk', self.sweep_walk, 1, 1_000_000)
+        check_range('sweep_steps_max', self.sweep_steps_max, 1, 1_000_000)
+        for name in ('hold_min', 'hold_max', 'dwell', 'goal_every', 'sweep_walk',
+                     'sweep_steps_max'):
             check(name, isinstance(getattr(self, name), int), 'must be an integer')
 
 
@@ -231,6 +254,17 @@ class GoalBabbling:
         self.goals = 0
         #: Goals the hand came within ``goal_tolerance_m`` of.
         self.reached = 0
+        # The sweeps' private random walk: its posture and its own babbler, built on
+        # first use so that with ``sweep_share`` 0 nothing more is drawn.
+        self._walker = None
+        self._walk_theta = self.home.copy()
+        self._sweep_to = None
+        self._on_sweep = 0
+        #: Steps commanded so far, and those of them spent sweeping.
+        self.steps = 0
+        self.swept_steps = 0
+        #: Sweeps started so far.
+        self.sweeps = 0
 
     @property
     def blocked_steps(self):
@@ -247,9 +281,15 @@ class GoalBabbling:
         :param x_hand: the hand as seen (default: where the body's kinematics put it);
             the goals are drawn with the kinematics either way.
         """
+        self.steps += 1
         space = self.body.space
         cfg = self.config
         theta = np.asarray(theta, dtype=float)
+        if self._sweep_to is not None:
+            wanted = step_toward(self._sweep_to, theta, space.step)
+            if np.any(np.abs(wanted) >= 0.5) and self._on_sweep < cfg.sweep_steps_max:
+                return self._swept(theta, wanted)
+            self._sweep_to = None
         x_hand = self.body.forward(theta) if x_hand is None else np.asarray(x_hand, float)
         if self.goal is not None and cfg.goal_tolerance_m > 0.0 and not self._homing and \
                 np.linalg.norm(x_hand - self.goal) <= cfg.goal_tolerance_m:
@@ -264,6 +304,12 @@ class GoalBabbling:
                 return to_home
             self._homing = False
             self.goal = None
+        if self.goal is None and cfg.sweep_share > 0.0 and \
+                self.swept_steps < cfg.sweep_share * (self.steps - 1):
+            self._sweep_to = self._walk()
+            self._on_sweep = 0
+            self.sweeps += 1
+            return self._swept(theta, step_toward(self._sweep_to, theta, space.step))
         if self.goal is None:
             posture = self.rng.uniform(space.joint_low, space.joint_high)
             self.goal = self.body.forward(posture)
@@ -273,6 +319,24 @@ class GoalBabbling:
         wanted = np.asarray(self.policy(theta, x_hand, self.goal), dtype=float)
         noise = self.random.command(theta)
         replace = self.rng.random(space.n_joints) < self.config.goal_noise
+        return np.where(replace, noise, wanted)
+
+    def _walk(self):
+        """Advance the sweeps' random walk by ``sweep_walk`` steps; return its posture."""
+        if self._walker is None:
+            self._walker = RandomBabbling(self.body.space, self.rng, self.config)
+        theta = self._walk_theta
+        for _ in range(self.config.sweep_walk):
+            theta = self.body.step(theta, self._walker.command(theta))
+        self._walk_theta = theta
+        return theta.copy()
+
+    def _swept(self, theta, wanted):
+        """Return one step of a sweep, the goals' noise mixed in."""
+        self._on_sweep += 1
+        self.swept_steps += 1
+        noise = self.random.command(theta)
+        replace = self.rng.random(self.body.space.n_joints) < self.config.goal_noise
         return np.where(replace, noise, wanted)
 
     def _end_goal(self):
