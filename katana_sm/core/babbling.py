@@ -44,7 +44,9 @@ where the continuous task goes. ``sweep_share`` (an extension, 0 = off) gives th
 share of the goal babbler's steps to **joint-space sweeps** instead: a private random
 walk of the joints (the random babbling's own law, ``sweep_walk`` steps at a time,
 never executed) picks a posture, and the arm moves its joints straight there, every
-joint at once, with the goals' noise mixed in. The walk goes on from where it stopped,
+joint at once, each joint's command replaced by the random babbling's with
+probability ``sweep_noise`` (so that the joints' effects do not always come in the
+same ratio). The walk goes on from where it stopped,
 so its postures spread as the task's random walk does; the sweep starts from wherever
 the arm is and is not followed by the way home, so the next goal is sought from a
 folded posture. A sweep starts in place of a goal whenever the steps swept so far are
@@ -83,6 +85,8 @@ class BabblingConfig:
     :param sweep_share: share of the goal babbler's steps spent on joint-space sweeps
         (``goal`` only; 0 = none, the default).
     :param sweep_walk: steps of the private random walk between two sweeps' postures.
+    :param sweep_noise: probability that a joint's command in a sweep is the random
+        babbling's instead of the straight move.
     :param sweep_steps_max: longest sweep (steps); it ends there even if the posture is
         not reached.
     """
@@ -100,6 +104,7 @@ class BabblingConfig:
         default_factory=lambda: tuple(s.name for s in _exploring()))
     sweep_share: float = 0.0
     sweep_walk: int = 300
+    sweep_noise: float = 0.3
     sweep_steps_max: int = 400
 
     def __post_init__(self):
@@ -118,6 +123,7 @@ class BabblingConfig:
             check_choice('goal_models', name, tuple(s.name for s in _exploring()))
         check_range('sweep_share', self.sweep_share, 0.0, 1.0)
         check_range('sweep_walk', self.sweep_walk, 1, 1_000_000)
+        check_range('sweep_noise', self.sweep_noise, 0.0, 1.0)
         check_range('sweep_steps_max', self.sweep_steps_max, 1, 1_000_000)
         for name in ('hold_min', 'hold_max', 'dwell', 'goal_every', 'sweep_walk',
                      'sweep_steps_max'):
@@ -332,11 +338,11 @@ class GoalBabbling:
         return theta.copy()
 
     def _swept(self, theta, wanted):
-        """Return one step of a sweep, the goals' noise mixed in."""
+        """Return one step of a sweep, the random babbling's commands mixed in."""
         self._on_sweep += 1
         self.swept_steps += 1
         noise = self.random.command(theta)
-        replace = self.rng.random(self.body.space.n_joints) < self.config.goal_noise
+        replace = self.rng.random(self.body.space.n_joints) < self.config.sweep_noise
         return np.where(replace, noise, wanted)
 
     def _end_goal(self):

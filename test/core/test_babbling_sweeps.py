@@ -34,8 +34,8 @@ class _Seeker:
 
 
 def _goal_config(**kw):
-    values = dict(mode='goal', goal_every=150, goal_noise=0.3, goal_home=True,
-                  goal_tolerance_m=0.003)
+    values = {'mode': 'goal', 'goal_every': 150, 'goal_noise': 0.3, 'goal_home': True,
+              'goal_tolerance_m': 0.003}
     values.update(kw)
     return BabblingConfig(**values)
 
@@ -79,7 +79,7 @@ def test_the_share_of_steps_swept_is_held(share):
 
 
 def test_a_sweep_moves_the_joints_together_straight_to_its_posture():
-    config = _goal_config(sweep_share=0.5, sweep_walk=300, goal_noise=0.0)
+    config = _goal_config(sweep_share=0.5, sweep_walk=300, sweep_noise=0.0)
     thetas, commands, babbler = _run(config, 1200)
     swept = babbler.swept
     assert swept.any() and not swept.all()
@@ -129,6 +129,7 @@ def test_sweeps_are_seeded():
 
 @pytest.mark.parametrize('key, value', [('sweep_share', 1.5), ('sweep_share', -0.1),
                                         ('sweep_walk', 0), ('sweep_steps_max', 0),
+                                        ('sweep_noise', 1.2),
                                         ('sweep_walk', 2.5)])
 def test_bad_sweep_parameters_name_the_parameter(key, value):
     with pytest.raises(ConfigError, match=key):
