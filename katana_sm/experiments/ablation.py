@@ -66,6 +66,9 @@ MEANS = {
 EXTENSIONS = {
     'posture criterion': {'dsm.posture_weight': 0.05},
     'recovery': {'dsm.recover_beyond': 0.5, 'dsm.recover_within': 0.4},
+    # Sweeps act within goal babbling only: on the paper's profile (random babbling)
+    # the variant is the paper's, by construction.
+    'joint-space sweeps': {'babble.sweep_share': 0.5},
 }
 
 #: The protocol of every run: the tasks once the budget is spent, no tool.
