@@ -22,8 +22,6 @@
       goal_every: 250
       goal_noise: 0.3
       goal_tolerance_m: 0.003
-      sweep_share: 0.5            # half the steps sweep the joints toward the postures
-      sweep_noise: 0.7            # ...of a private random walk (70 % random commands)
 /as/as_controller:
   ros__parameters:
     as:
@@ -37,8 +35,6 @@
       goal_every: 250
       goal_noise: 0.3
       goal_tolerance_m: 0.003
-      sweep_share: 0.5
-      sweep_noise: 0.7
     combined:
       as:
         magnitude: adaptive
@@ -59,5 +55,3 @@
       goal_every: 250
       goal_noise: 0.3
       goal_tolerance_m: 0.003
-      sweep_share: 0.5            # joint-space sweeps (core/babbling.py)
-      sweep_noise: 0.7

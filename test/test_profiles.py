@@ -141,7 +141,7 @@ def test_the_best_profile_differs_from_the_paper_only_where_the_paper_is_silent(
     assert paper.dsm.select == 'jointwise' and best.dsm.select == 'exhaustive'
     assert best.babble.mode == 'goal' and best.babble.goal_models == ('DSM', 'COMBINED')
     assert paper.dsm.recover_beyond == 0.0 and best.dsm.recover_beyond == 0.5
-    assert paper.babble.sweep_share == 0.0 and best.babble.sweep_share == 0.5
+    assert paper.babble.sweep_share == 0.0 and best.babble.sweep_share == 0.0
     # The protocol, the body and the thresholds are the paper's in both.
     for group in ('eval', 'tool', 'arm'):
         assert getattr(paper, group) == getattr(best, group)

@@ -58,8 +58,6 @@ MEANS = {
     'goal babbling from home': ('babble.mode', 'babble.goal_models', 'babble.goal_home',
                                 'babble.goal_every', 'babble.goal_noise',
                                 'babble.goal_tolerance_m'),
-    # Within goal babbling only: on the paper's random babbling the variant is the paper's.
-    'joint-space sweeps': ('babble.sweep_share', 'babble.sweep_noise'),
 }
 
 #: Extensions the profile does not set, each measured alone beside its means: on the
@@ -68,6 +66,9 @@ MEANS = {
 EXTENSIONS = {
     'posture criterion': {'dsm.posture_weight': 0.05},
     'recovery': {'dsm.recover_beyond': 0.5, 'dsm.recover_within': 0.4},
+    # Sweeps act within goal babbling only: on the paper's profile (random babbling)
+    # the variant is the paper's, by construction.
+    'joint-space sweeps': {'babble.sweep_share': 0.5, 'babble.sweep_noise': 0.7},
 }
 
 #: The protocol of every run: the tasks once the budget is spent, no tool.
