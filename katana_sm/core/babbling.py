@@ -323,9 +323,7 @@ class GoalBabbling:
             self.goals += 1
         self._on_goal += 1
         wanted = np.asarray(self.policy(theta, x_hand, self.goal), dtype=float)
-        noise = self.random.command(theta)
-        replace = self.rng.random(space.n_joints) < self.config.goal_noise
-        return np.where(replace, noise, wanted)
+        return self._mixed(theta, wanted, self.config.goal_noise)
 
     def _walk(self):
         """Advance the sweeps' random walk by ``sweep_walk`` steps; return its posture."""
@@ -341,8 +339,12 @@ class GoalBabbling:
         """Return one step of a sweep, the random babbling's commands mixed in."""
         self._on_sweep += 1
         self.swept_steps += 1
+        return self._mixed(theta, wanted, self.config.sweep_noise)
+
+    def _mixed(self, theta, wanted, share):
+        """Replace each joint's ``wanted`` command by the random babbling's with ``share``."""
         noise = self.random.command(theta)
-        replace = self.rng.random(self.body.space.n_joints) < self.config.sweep_noise
+        replace = self.rng.random(self.body.space.n_joints) < share
         return np.where(replace, noise, wanted)
 
     def _end_goal(self):
