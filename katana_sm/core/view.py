@@ -364,12 +364,22 @@ class ArmScene:
         self._pending.append((int(index), int(stamp_ns), np.array(target, dtype=float)))
         return self._resolve()
 
-    def _resolve(self):
+    def _resolve(self, sample_for=None):
+        """
+        Finish the waiting stops a sample measures; return them, in stop order.
+
+        :param sample_for: ``stamp -> index`` of the sample measuring a stop, or None if
+            none does yet (default: the first sample at or after the stop's stamp).
+        """
+        if sample_for is None:
+            def sample_for(stamp):
+                at = bisect.bisect_left(self._stamps, stamp)
+                return at if at < len(self._stamps) else None
         done = []
         waiting = []
         for index, stamp, target in self._pending:
-            at = bisect.bisect_left(self._stamps, stamp)
-            if at == len(self._stamps):
+            at = sample_for(stamp)
+            if at is None:
                 waiting.append((index, stamp, target))
                 continue
             theta, hand, _ = self._samples[at]
@@ -391,20 +401,10 @@ class ArmScene:
         """
         if self.evaluation is None or not self._stamps:
             return []
-        theta, hand, _ = self._samples[-1]
-        last = self._stamps[-1]
+        last = len(self._stamps) - 1
         tolerance_ns = int(round(float(tolerance_s) * 1e9))
-        done, waiting = [], []
-        for index, stamp, target in self._pending:
-            if abs(stamp - last) > tolerance_ns:
-                waiting.append((index, stamp, target))
-                continue
-            view = StopView(index, stamp, last, target, hand, theta,
-                            float(np.linalg.norm(hand - target)))
-            self.stops.append(view)
-            done.append(view)
-        self._pending = waiting
-        return done
+        return self._resolve(
+            lambda stamp: last if abs(stamp - self._stamps[last]) <= tolerance_ns else None)
 
     def end(self):
         """
