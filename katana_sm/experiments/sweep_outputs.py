@@ -219,12 +219,12 @@ def summary_markdown(plan, summary):
     shown = set()
     for row in summary['front']:
         # Zipped, a model's row shows its own values only (AS's front is over as.*).
-        own = owned_keys(row['model'], sweep.keys) if sweep.zipped else sweep.keys
-        if sweep.keys and not owned_keys(row['model'], sweep.keys):
+        mine = owned_keys(row['model'], sweep.keys)
+        if sweep.keys and not mine:
             if row['model'] in shown:
                 continue  # none of its parameters swept: one row
             shown.add(row['model'])
-            own = ()
+        own = mine if sweep.zipped or not mine else sweep.keys
         values = ''.join(f'{row["point"][k] if k in own else "·"} | ' for k in sweep.keys)
         neurons = _cell(row['neurons'], 1.0, 0 if row['neurons']['mean'] >= 100 else 1)
         lines.append(f'| {row["model"]} | {values}{neurons} | '
