@@ -43,6 +43,12 @@ warning. With ``workspace.enabled`` (a lab's workspace, as the controllers keep 
 :class:`katana_sm.core.workspace.WorkspaceConfig`) the sequence is recorded from an
 exploration that stays within it, so that every stop can be reached without
 leaving it (:func:`katana_sm.core.protocol.build_tasks`).
+
+``wait_for_nodes`` (node names, default none) holds the start until each named node
+subscribes to the events and to every arm's ``hand_position`` and ``metrics`` that is
+published: ``katana-sm launch --record`` names its recorder, ``katana_sm_recorder``, so
+that the bag holds the first evaluation whole (a recorder that discovers a topic late
+misses what was sent before).
 """
 
 from katana_sm.core.config import check, check_choice, check_range, ConfigError
@@ -72,7 +78,7 @@ class ReachingTask(Node):
             'rate_hz': 100.0, 'arms': [s.namespace for s in STRATEGIES],
             'frame_id': 'base_link',
             'start_delay_s': 1.0, 'exit_when_done': False, 'stall_warning_s': 5.0,
-            'targets': 'sequence', 'ball_timeout_s': 0.5})
+            'targets': 'sequence', 'ball_timeout_s': 0.5, 'wait_for_nodes': []})
         groups = {name: self.declare_config(getattr(defaults, name), name + '.')
                   for name in ('eval', 'babble', 'arm')}
         # A ROS parameter cannot be None: tool.target_scale 0 means "the reach ratio".
@@ -193,6 +199,8 @@ class ReachingTask(Node):
         if self._wait is not None and self.now_s() - self._waiting_since > \
                 self.params['stall_warning_s']:
             behind = [a for a in self.arms if not self._ready_arm(a)]
+            if self._wait[0] == 'start':
+                behind += self._unheard()
             self.logger.warning(f'waiting for {behind or "the start delay"} '
                                 f'({self._wait[0]})', throttle_duration_sec=5.0)
 
@@ -212,6 +220,26 @@ class ReachingTask(Node):
             return arm in self._stamps and arm in self._phases
         return True
 
+    def _unheard(self):
+        """
+        Return the ``wait_for_nodes`` not yet subscribed to what the analysis reads.
+
+        That is the events and each arm's topics that have a publisher already: a bag
+        recorder started with the graph must hear the first evaluation whole.
+        """
+        wanted = set(self.params['wait_for_nodes'])
+        if not wanted:
+            return []
+        topics = ['/experiment/events'] + [f'{arm}/{name}' for arm in self.arms
+                                           for name in ('hand_position', 'metrics')]
+        missing = set()
+        for topic in topics:
+            if topic == '/experiment/events' or self.ros_node.count_publishers(topic):
+                heard = {info.node_name for info in
+                         self.ros_node.get_subscriptions_info_by_topic(topic)}
+                missing |= wanted - heard
+        return sorted(missing)
+
     def _satisfied(self):
         kind, arg = self._wait
         if kind == 'delay':
@@ -220,6 +248,8 @@ class ReachingTask(Node):
             if self._wait_tick:
                 self._wait_tick = False
                 return True
+            return False
+        if kind == 'start' and self._unheard():
             return False
         return all(self._ready_arm(a) for a in self.arms)
 

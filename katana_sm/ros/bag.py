@@ -24,6 +24,7 @@ what ``katana-sm record`` runs.
 
 import argparse
 import contextlib
+import dataclasses
 import io
 import os
 import signal
@@ -41,6 +42,7 @@ _NS = 1_000_000_000
 _INFINITE_NS = 9223372036 * _NS + 854775807
 _BATCH = 4096  # callbacks run per wake-up at the most before the batch is written
 CLOSE_DRAIN_S = 1.0  # how long closing goes on taking what arrives (s)
+NODE_NAME = 'katana_sm_recorder'
 
 
 def _duration(duration):
@@ -210,7 +212,7 @@ class BagRecorder:
         self._context = rclpy.Context()
         rclpy.init(args=[], context=self._context, domain_id=self.domain_id,
                    signal_handler_options=SignalHandlerOptions.NO)
-        self._node = Node('katana_sm_recorder', context=self._context,
+        self._node = Node(NODE_NAME, context=self._context,
                           start_parameter_services=False, enable_rosout=False)
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
@@ -467,8 +469,18 @@ class BagRecorder:
 
 
 def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwargs):
-    """Run a graph (``launcher.run_graph``) recorded from here; return ``(code, stats)``."""
+    """
+    Run a graph (``launcher.run_graph``) recorded from here; return ``(code, stats)``.
+
+    Recording every topic, the reaching task waits for the recorder to subscribe before
+    its first evaluation (its ``wait_for_nodes``).
+    """
     from katana_sm.ros.launcher import run_graph
+
+    if not topics:
+        specs = [dataclasses.replace(s, parameters=tuple(s.parameters) + (
+                     ('wait_for_nodes', [NODE_NAME]),))
+                 if s.module == 'katana_sm.nodes.reaching_task' else s for s in specs]
 
     environ = dict(os.environ, **(env or {}))
     if dds_config.RANGE_ENV in environ:
