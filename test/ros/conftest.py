@@ -28,9 +28,16 @@ import pytest
 from ros_support import TEST_DOMAIN_ID
 
 
-@pytest.fixture(scope='session', autouse=True)
+@pytest.fixture(autouse=True)
 def loopback_test_domain():
-    """Pin ROS_DOMAIN_ID and the loopback configuration for the whole run."""
+    """
+    Pin ROS_DOMAIN_ID and the loopback configuration for each test, then restore them.
+
+    Per test, not per session: a module fixture of another folder that pins its own
+    domain (the node tests') may still be set up when these run (under pytest-xdist a
+    worker tears a module down only when its next test is known), and restores what it
+    found when it ends; per session, these tests would then see that domain or none.
+    """
     with dds_config.loopback_environment(TEST_DOMAIN_ID) as domain:
         yield domain
 
