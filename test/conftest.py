@@ -34,7 +34,21 @@ _GRAPH_DIRS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), nam
                     for name in ('nodes', 'integration'))
 
 
+#: Where the slowest files are (process graphs, sweeps on process pools and Dask), in
+#: the order they run: first, so that ``make test``'s workers (pytest-xdist, one file per
+#: worker at a time) do not end with one of them alone on a long file.
+_SLOW_FIRST = ('integration', 'nodes', 'test_loopback_only.py', 'experiments',
+               'test_profiles.py')
+
+
+def _slow_first(item):
+    top = os.path.relpath(str(item.path), os.path.dirname(os.path.abspath(__file__)))
+    top = top.split(os.sep)[0]
+    return _SLOW_FIRST.index(top) if top in _SLOW_FIRST else len(_SLOW_FIRST)
+
+
 def pytest_collection_modifyitems(config, items):
+    items.sort(key=_slow_first)  # stable: each file's tests keep their order
     for item in items:
         if str(item.path).startswith(_GRAPH_DIRS):
             item.add_marker(pytest.mark.rclpy)

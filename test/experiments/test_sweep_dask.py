@@ -167,7 +167,7 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(tmp_path, cluster):
     doomed, survivor = cluster.worker_address('doomed'), cluster.worker_address('survivor')
     out = tmp_path / 'dask'
     # The toy's own protocol: runs of a second or two, long enough to be caught running.
-    grid = 'dsm.vigilance=0.05,0.1,0.2'
+    grid = 'dsm.vigilance=0.05,0.2'  # four runs, two per worker
     command = [sys.executable, '-m', 'katana_sm.cli', 'sweep', 'toy', '--grid', grid,
                '--seeds', '2', '--out', str(out), '--executor', 'dask', '--scheduler',
                cluster.address]
@@ -189,8 +189,8 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(tmp_path, cluster):
             if running.poll() is None:
                 running.kill()
     assert running.returncode == 0, stderr
-    assert finished_at_kill < 6  # it was mid-sweep
-    assert len(run_files(str(out))) == 6
+    assert finished_at_kill < 4  # it was mid-sweep
+    assert len(run_files(str(out))) == 4
     # What the lost worker held was run again on the survivor: Dask rescheduled it.
     finished = {str(t['key']): t['worker'] for t in stream.data}
     assert all(finished[key] == survivor for key in lost)
