@@ -222,7 +222,12 @@ def test_pybullet_arm_sim_films_the_scene_with_the_ball_at_the_target_and_adds_t
     hand_before = np.array(xyz(hands[-1]))
     count = len(hands)
     phase_pub.publish(probe.message('std_msgs/msg/String', data='tool'))
-    assert probe.spin_until(lambda: len(hands) > count, 10.0)
-    moved = np.linalg.norm(np.array(xyz(hands[-1])) - hand_before)
+
+    def moved_now():
+        return np.linalg.norm(np.array(xyz(hands[-1])) - hand_before)
+
+    # A hand sent before the arm took the phase may still arrive: wait for one that moved.
+    probe.spin_until(lambda: len(hands) > count and moved_now() > 1e-6, 10.0)
+    moved = moved_now()
     assert abs(moved - 0.15) < 2e-3, moved
     assert node.alive()
