@@ -7,6 +7,9 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results
 SEED ?= 0
+# make test's pytest-xdist workers: one per core and one more, since the graph tests wait
+# on real time as much as they compute (TEST_WORKERS=0: one process). docs/testing.md.
+TEST_WORKERS ?= $(shell echo $$(( $$(nproc 2>/dev/null || echo 2) + 1 )))
 
 .PHONY: demo test bench lint clean venv
 
@@ -26,8 +29,12 @@ $(STAMP): setup.py setup.cfg package.xml
 demo: $(STAMP)
 	$(PY) -m katana_sm.cli demo --out $(OUT) --seed $(SEED)
 
+# Two runs: every test but the real-time bounds on the workers, then those alone (a
+# loaded machine holds a real-time graph back); make fails if either fails.
 test: $(STAMP)
-	$(PY) -m pytest -q test
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile \
+	    -m 'not realtime' test; first=$$?; \
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -m realtime test && exit $$first
 
 bench: $(STAMP)
 	$(PY) -m benchmarks.run

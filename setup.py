@@ -71,8 +71,8 @@ setup(
     extras_require={
         # cyclonedds: the independent Cyclone DDS peer of the interoperation tests only;
         # yourdfpy: a URDF parser not ours, for the robot_description tests (pure Python).
-        'test': ['pytest>=7', 'pytest-timeout>=2', 'flake8>=6', 'flake8-quotes>=3',
-                 'flake8-import-order>=0.18', 'flake8-builtins>=2',
+        'test': ['pytest>=7', 'pytest-timeout>=2', 'pytest-xdist>=3', 'flake8>=6',
+                 'flake8-quotes>=3', 'flake8-import-order>=0.18', 'flake8-builtins>=2',
                  'flake8-comprehensions>=3', 'pydocstyle>=6', 'cyclonedds>=11.0',
                  'yourdfpy>=0.0.56'],
         'sim': ['pybullet>=3.2.5', 'opencv-python-headless>=4.8'],

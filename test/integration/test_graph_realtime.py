@@ -59,7 +59,8 @@ import numpy as np
 import pytest
 from test_graph_learning import EVALUATIONS, run_paper_graph, SHORT, SHORT_YAML
 
-pytestmark = pytest.mark.timeout(600)
+# Its bounds hold when the graph has its share of the CPU: make test runs it alone.
+pytestmark = [pytest.mark.realtime, pytest.mark.timeout(600)]
 
 RATE_HZ = 50.0
 REALTIME_YAML = f"""
