@@ -85,5 +85,19 @@ def point(probe, xyz, stamp=None):
     return msg
 
 
+def play_arm(probe, states, metrics, phases):
+    """
+    Play one arm and its controller for the reaching task: a joint state, the phase.
+
+    The phase reported on ``metrics`` is the last one the task published on ``phases``
+    (a :meth:`Probe.listen` list), ``babble`` before any.
+    """
+    phase = str(phases[-1][1].data) if phases else 'babble'
+    states.publish(joint_state(probe, [0.0, 1.0, 0.0, 0.0]))
+    status = probe.message('diagnostic_msgs/msg/DiagnosticStatus', name='DSM', values=[
+        probe.message('diagnostic_msgs/msg/KeyValue', key='phase', value=phase)])
+    metrics.publish(probe.message('diagnostic_msgs/msg/DiagnosticArray', status=[status]))
+
+
 def finite(values):
     return all(math.isfinite(v) for v in values)

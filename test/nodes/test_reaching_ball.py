@@ -24,7 +24,7 @@ ball is seen, each stop is the ball's position; once it is gone for longer than
 import re
 import time
 
-from nodes_support import diagnostics, joint_state, point
+from nodes_support import diagnostics, play_arm, point
 import pytest
 
 pytestmark = pytest.mark.timeout(120)
@@ -51,12 +51,7 @@ def test_the_stops_are_the_balls_while_it_is_seen_and_skipped_when_it_is_not(
         return [diagnostics(m)['reaching_task'] for _, m in events]
 
     def play():
-        probe_phase = str(phases[-1][1].data) if phases else 'babble'
-        states.publish(joint_state(probe, [0.0, 1.0, 0.0, 0.0]))
-        status = probe.message('diagnostic_msgs/msg/DiagnosticStatus', name='DSM', values=[
-            probe.message('diagnostic_msgs/msg/KeyValue', key='phase', value=probe_phase)])
-        metrics.publish(probe.message('diagnostic_msgs/msg/DiagnosticArray',
-                                      status=[status]))
+        play_arm(probe, states, metrics, phases)
         # The tracker sees the ball until the first evaluation ends.
         if not any(e['event'] == 'end' for e in said()):
             ball.publish(point(probe, BALL))

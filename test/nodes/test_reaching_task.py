@@ -25,7 +25,7 @@ whom it waits for; then the late node hears the first evaluation from its start.
 import time
 
 from katana_sm.ros import interface
-from nodes_support import diagnostics, joint_state
+from nodes_support import diagnostics, play_arm
 import pytest
 
 pytestmark = pytest.mark.timeout(120)
@@ -46,12 +46,7 @@ def test_no_evaluation_starts_before_the_named_node_subscribes(start_node, probe
     assert probe.wait_matched(states), task.log()
 
     def play():
-        phase = str(phases[-1][1].data) if phases else 'babble'
-        states.publish(joint_state(probe, [0.0, 1.0, 0.0, 0.0]))
-        status = probe.message('diagnostic_msgs/msg/DiagnosticStatus', name='DSM', values=[
-            probe.message('diagnostic_msgs/msg/KeyValue', key='phase', value=phase)])
-        metrics.publish(probe.message('diagnostic_msgs/msg/DiagnosticArray',
-                                      status=[status]))
+        play_arm(probe, states, metrics, phases)
 
     probe.spin_for(4.0, 0.02, play)
     assert events == [] and phases == [], 'the task started without late_recorder'
