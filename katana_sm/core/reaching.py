@@ -48,7 +48,6 @@ from katana_sm.core.saw import l1_distances
 from katana_sm.core.selection import (all_commands, both, choose_commands, limit_checker,
                                       posture_penalty, RECOVERY_WEIGHT, support_checker)
 import numpy as np
-from scipy.spatial import cKDTree
 
 #: Measure points of the continuous task.
 MEASURES = ('stop_end', 'stop_start')
@@ -272,7 +271,12 @@ class _Nearest:
 
     def __init__(self, prototypes):
         self.p = np.ascontiguousarray(prototypes, dtype=float)
-        self.tree = cKDTree(self.p) if len(self.p) > self._SCAN else None
+        self.tree = None
+        if len(self.p) > self._SCAN:
+            # Imported here: SciPy's spatial module takes half a second to load, and a
+            # node (the reaching task, a controller) never needs it.
+            from scipy.spatial import cKDTree
+            self.tree = cKDTree(self.p)
 
     def __len__(self):
         return len(self.p)
