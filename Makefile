@@ -32,6 +32,9 @@ demo: $(STAMP)
 # Two runs: every test but the real-time bounds on the workers, then those alone (a
 # loaded machine holds a real-time graph back); make fails if either fails.
 test: $(STAMP)
+	@# Byte-compiled once for the few hundred node processes the tests start (where
+	@# PYTHONDONTWRITEBYTECODE is set, each would compile what it imports again).
+	$(PY) -m compileall -q katana_sm test > /dev/null
 	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile \
 	    -m 'not realtime' test; first=$$?; \
 	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -m realtime test && exit $$first
