@@ -7,9 +7,9 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results
 SEED ?= 0
-# make test's pytest-xdist workers: one per core and one more, since the graph tests wait
-# on real time as much as they compute (TEST_WORKERS=0: one process). docs/testing.md.
-TEST_WORKERS ?= $(shell echo $$(( $$(nproc 2>/dev/null || echo 2) + 1 )))
+# make test's pytest-xdist workers: one per core (TEST_WORKERS=0: one process). One
+# more was faster here but broke timed bounds under its load. docs/testing.md.
+TEST_WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
 
 .PHONY: demo test bench lint clean venv
 
