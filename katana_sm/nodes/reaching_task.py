@@ -224,8 +224,9 @@ class ReachingTask(Node):
         """
         Return the ``wait_for_nodes`` not yet subscribed to what the analysis reads.
 
-        That is the events and each arm's topics that have a publisher already: a bag
-        recorder started with the graph must hear the first evaluation whole.
+        That is, of the events (this node's) and each arm's topics, those that have a
+        publisher: a bag recorder started with the graph must hear the first evaluation
+        whole.
         """
         wanted = set(self.params['wait_for_nodes'])
         if not wanted:
@@ -234,7 +235,7 @@ class ReachingTask(Node):
                                            for name in ('hand_position', 'metrics')]
         missing = set()
         for topic in topics:
-            if topic == '/experiment/events' or self.ros_node.count_publishers(topic):
+            if self.ros_node.count_publishers(topic):
                 heard = {info.node_name for info in
                          self.ros_node.get_subscriptions_info_by_topic(topic)}
                 missing |= wanted - heard
@@ -249,9 +250,9 @@ class ReachingTask(Node):
                 self._wait_tick = False
                 return True
             return False
-        if kind == 'start' and self._unheard():
-            return False
-        return all(self._ready_arm(a) for a in self.arms)
+        ready = all(self._ready_arm(a) for a in self.arms)
+        # The graph is asked about the named nodes only once the arms are there.
+        return ready and not (kind == 'start' and self._unheard())
 
     def _advance(self):
         while not self.done:
