@@ -24,6 +24,7 @@ from katana_sm.graphs import paper_graph
 from nodes_support import NodeProcess
 import numpy as np
 import pytest
+import yaml
 
 # Child processes are involved: fail rather than hang if one never answers.
 pytestmark = pytest.mark.timeout(240)
@@ -32,17 +33,21 @@ pytestmark = pytest.mark.timeout(240)
 #: 8 stops; the tool comes after the end, so never.
 SHORT = {'steps': 600, 'eval.every': 300, 'eval.iterations': 240, 'eval.stops': 8,
          'tool.at_step': 100000}
-SHORT_YAML = """
-/reaching_task:
-  ros__parameters:
-    steps: 600
-    eval:
-      every: 300
-      iterations: 240
-      stops: 8
-    tool:
-      at_step: 100000
-"""
+
+
+def task_yaml(protocol):
+    """Return a params file giving the reaching task ``protocol`` (dotted keys nested)."""
+    values = {}
+    for key, value in protocol.items():
+        *groups, name = key.split('.')
+        node = values
+        for group in groups:
+            node = node.setdefault(group, {})
+        node[name] = value
+    return yaml.safe_dump({'/reaching_task': {'ros__parameters': values}})
+
+
+SHORT_YAML = task_yaml(SHORT)
 EVALUATIONS = (0, 300, 600)
 #: The lock-step graph's own protocol, half of :data:`SHORT` (which the real-time and
 #: best-profile graphs keep, their bounds measured with it): 300 babbling steps, an
@@ -51,17 +56,7 @@ EVALUATIONS = (0, 300, 600)
 #: step 150 and 300 here too (seed 0, mm: 308 at step 0; AS 52 and 75, DSM 27 and 27).
 LOCKSTEP = {'steps': 300, 'eval.every': 150, 'eval.iterations': 120, 'eval.stops': 8,
             'tool.at_step': 100000}
-LOCKSTEP_YAML = """
-/reaching_task:
-  ros__parameters:
-    steps: 300
-    eval:
-      every: 150
-      iterations: 120
-      stops: 8
-    tool:
-      at_step: 100000
-"""
+LOCKSTEP_YAML = task_yaml(LOCKSTEP)
 LOCKSTEP_EVALUATIONS = (0, 150, 300)
 
 
