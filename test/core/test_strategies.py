@@ -125,6 +125,15 @@ def test_it_acts_with_one_command_per_joint_within_its_range(strategy):
         theta = ARM.step(theta, command)
 
 
+def assert_act_alike(model, other, theta):
+    """Reach every target from ``theta`` with ``model``; ``other`` must command the same."""
+    for target in targets():
+        hand = ARM.forward(theta)
+        command = model.act(theta, hand, target)
+        np.testing.assert_array_equal(command, other.act(theta, hand, target))
+        theta = ARM.step(theta, command)
+
+
 def test_its_state_dict_round_trip_gives_the_same_model_acting_the_same(strategy):
     model = fresh(strategy)
     theta = babble(model, STEPS[0])
@@ -132,11 +141,7 @@ def test_its_state_dict_round_trip_gives_the_same_model_acting_the_same(strategy
                                            **strategy.model_kwargs(np.random.default_rng(9)))
     assert states_equal(model, restored)
     assert restored.n_neurons == model.n_neurons
-    for target in targets():
-        hand = ARM.forward(theta)
-        command = model.act(theta, hand, target)
-        np.testing.assert_array_equal(command, restored.act(theta, hand, target))
-        theta = ARM.step(theta, command)
+    assert_act_alike(model, restored, theta)
 
 
 def test_it_is_deterministic_for_a_seed(strategy):
@@ -189,12 +194,7 @@ def test_its_trials_draw_in_the_controller_what_the_harness_draws(strategy):
     assert seeded == (strategy.trial_generator is not None)
     if harness is None or not seeded:
         return
-    theta = ARM.mid_posture()
-    for target in targets():
-        hand = ARM.forward(theta)
-        command = model.act(theta, hand, target)
-        np.testing.assert_array_equal(command, harness.act(theta, hand, target))
-        theta = ARM.step(theta, command)
+    assert_act_alike(model, harness, ARM.mid_posture())
 
 
 def test_it_has_its_place_in_the_harness_its_summaries_and_its_figures(strategy):
