@@ -43,12 +43,6 @@ neurons, 92.3 mm; COMBINED 99 and 173, 51.3 and 46.6 mm; the bounds are relative
   stream per run). Since the recorder interpolates across a gap of up to 0.5 s, a
   stop goes missing only in a longer one, which the recorder's warning measures.
 
-The same run holds COMBINED's arm process back again and again (``HELD_BACK_ARM``), with
-the recorder's tolerance at one period: each of its stops must still be measured, most
-across a gap of its hand stream. No learning bound looks at COMBINED, and each arm is a
-process of its own, so the other arms run as before (this was a second run of its own,
-34 s, until the suite's time was cut).
-
 So the test asks for every row with all its stops (two missing at most over the run),
 step 0 (nothing learned) within 5 % of the harness, AS within 20 % (neurons) and
 35 % (error), DSM within -30 %/+60 % (neurons), below a third of its step-0 error and
@@ -99,12 +93,9 @@ REALTIME_YAML = f"""
 
 @pytest.fixture(scope='module')
 def realtime_run(tmp_path_factory, loopback_node_domain):
-    # One run for every test here: COMBINED's arm is held back (HELD_BACK_ARM), which
-    # no learning bound below looks at; the other arms run freely.
     return run_paper_graph(tmp_path_factory.mktemp('graph_rt'),
-                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML,
-                            'held_back.yaml': HELD_BACK_YAML},
-                           timeout_s=300.0, meddle=hold_back(HELD_BACK_ARM, 0.2, (0.04, 0.1)))
+                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML},
+                           timeout_s=300.0)
 
 
 def harness_evaluations(seed=0):
@@ -200,23 +191,28 @@ HELD_BACK_YAML = """
 """
 
 
-#: The arm whose process is held back 200 ms at a time, running 40-100 ms in between (as
-#: a loaded machine does, longer and more often): with the recorder's tolerance at one
-#: period (20 ms), about half its 24 stops fall in a gap of its hand stream with no
-#: sample that near (11-16 of 24 when it was DSM's arm, in a run of its own). Two holds
-#: with the shortest run between them make a 0.44 s gap before any scheduling delay, so
-#: the widest gap bridged is 1 s here, not the default 0.5 s, which a loaded machine's
-#: delays can pass.
-HELD_BACK_ARM = 'combined/arm_sim'
+@pytest.fixture(scope='module')
+def held_back_run(tmp_path_factory, loopback_node_domain):
+    # The DSM arm's process is held back 200 ms at a time, running 40-100 ms in
+    # between (as a loaded machine does, longer and more often): with the recorder's
+    # tolerance at one period (20 ms), 11-16 of DSM's 24 stops fall in a gap of its
+    # hand stream with no sample that near. Two holds with the shortest run between
+    # them make a 0.44 s gap before any scheduling delay, so the widest gap bridged is
+    # 1 s here, not the default 0.5 s, which a loaded machine's delays can pass.
+    return run_paper_graph(tmp_path_factory.mktemp('graph_held'),
+                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML,
+                            'held_back.yaml': HELD_BACK_YAML},
+                           timeout_s=300.0, meddle=hold_back('dsm/arm_sim', 0.2, (0.04, 0.1)))
 
 
-def test_a_stop_in_a_gap_of_a_held_back_arms_hand_stream_is_still_measured(realtime_run):
-    assert realtime_run['code'] == 0, realtime_run['logs']['reaching_task']
-    rows = rows_by_key(realtime_run)
-    held = [rows[(step, 'COMBINED')] for step in EVALUATIONS]
-    bridged = sum(int(r['bridged']) for r in held)
+def test_a_stop_in_a_gap_of_a_held_back_arms_hand_stream_is_still_measured(held_back_run):
+    assert held_back_run['code'] == 0, held_back_run['logs']['reaching_task']
+    rows = rows_by_key(held_back_run)
+    assert sorted(rows) == sorted((s, m) for s in EVALUATIONS for m in names())
+    dsm = [rows[(step, 'DSM')] for step in EVALUATIONS]
+    bridged = sum(int(r['bridged']) for r in dsm)
     missing = sum(int(r['missing']) for r in rows.values())
-    print(f'held back: COMBINED {bridged} of {8 * len(held)} stops measured across a gap, '
+    print(f'held back: DSM {bridged} of {8 * len(dsm)} stops measured across a gap, '
           f'{missing} missing in all')
-    assert all(r['missing'] == '0' and r['mean_m'] != '' for r in held), held
-    assert bridged >= 6, held
+    assert all(r['missing'] == '0' and r['mean_m'] != '' for r in dsm), dsm
+    assert bridged >= 6, dsm
