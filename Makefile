@@ -29,7 +29,7 @@ $(STAMP): setup.py setup.cfg package.xml
 demo: $(STAMP)
 	$(PY) -m katana_sm.cli demo --out $(OUT) --seed $(SEED)
 
-# Two runs: every test but the real-time bounds on the workers, then those alone (a
+# Two runs: every test that starts no process and no DDS on the workers, then those alone (a
 # loaded machine holds a real-time graph back); make fails if either fails.
 test: $(STAMP)
 	@# Byte-compiled once for the few hundred node processes the tests start (where

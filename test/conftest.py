@@ -47,11 +47,20 @@ def _slow_first(item):
     return _SLOW_FIRST.index(top) if top in _SLOW_FIRST else len(_SLOW_FIRST)
 
 
+#: The tests that start node processes or speak DDS: their deadlines and bounds are timed
+#: in real time, so ``make test`` runs them (marked ``realtime``) alone, after the rest.
+_PROCESS_TESTS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), name)
+                       for name in ('nodes' + os.sep, 'integration' + os.sep, 'ros' + os.sep,
+                                    'sim' + os.sep, 'vision' + os.sep, 'test_loopback_only.py'))
+
+
 def pytest_collection_modifyitems(config, items):
     items.sort(key=_slow_first)  # stable: each file's tests keep their order
     for item in items:
         if str(item.path).startswith(_GRAPH_DIRS):
             item.add_marker(pytest.mark.rclpy)
+        if str(item.path).startswith(_PROCESS_TESTS):
+            item.add_marker(pytest.mark.realtime)
     if RCLPY_MISSING is None:
         return
     skip = pytest.mark.skip(reason=f'needs rclpy: {RCLPY_MISSING}')
