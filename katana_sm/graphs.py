@@ -164,11 +164,29 @@ VIEW_SPACING = LaunchArgument('view_spacing', repr(ARM_SPACING_M),
                               kind=float)
 
 
+#: Every graph's node that its reaching task's start waits for: started with the others,
+#: the recorder may discover the arms only after the first evaluation began (on a loaded
+#: machine, 5 of the first 8 stops of a lock-step run were lost so).
+RECORDER_NODE = 'metrics_recorder'
+
+#: More nodes to wait for (``wait_for_nodes:=a,b``): a bag recorder started by hand.
+WAIT_FOR = LaunchArgument('wait_for_nodes', '',
+                          "more nodes the reaching task's start waits for, comma-separated: "
+                          "a recorder started by hand (ros2 bag record's rosbag2_recorder, "
+                          "katana-sm record's katana_sm_recorder)")
+
+
+def _waited(values):
+    # The nodes of the wait_for_nodes argument.
+    return tuple(n.strip() for n in values[WAIT_FOR.name].split(',') if n.strip())
+
+
 def _seeded(seed):
     return (('seed', seed),) if seed is not None else ()
 
 
-def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPACING_M):
+def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPACING_M,
+                wait_for=()):
     """
     Return the node specs of the paper's graph.
 
@@ -176,6 +194,7 @@ def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPAC
     :param csv_path: where the recorder writes its rows (default: its parameter).
     :param seed: seed of babbling, reaching task and the controllers (default: the files').
     :param view_spacing: distance between neighbouring arms in the viewers (m).
+    :param wait_for: more nodes the reaching task waits for, besides the recorder.
     """
     files = (config_file('paper'),) + tuple(params_files)
     # A controller's node name is its strategy's executable, so the controllers cannot
@@ -194,7 +213,8 @@ def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPAC
     specs.append(NodeSpec('katana_sm.nodes.babbling', params_files=files,
                           parameters=_seeded(seed)))
     specs.append(NodeSpec('katana_sm.nodes.reaching_task', params_files=files,
-                          parameters=_seeded(seed)))
+                          parameters=_seeded(seed) + (
+                              ('wait_for_nodes', [RECORDER_NODE, *wait_for]),)))
     recorder = (('csv_path', csv_path),) if csv_path else ()
     specs.append(NodeSpec('katana_sm.nodes.metrics_recorder', params_files=files,
                           parameters=recorder))
@@ -210,7 +230,8 @@ def camera_remaps(namespace):
     return tuple((topic, namespace.rstrip('/') + topic) for topic in CAMERA_TOPICS)
 
 
-def vision_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPACING_M):
+def vision_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPACING_M,
+                 wait_for=()):
     """
     Return the node specs of the vision graph.
 
@@ -218,12 +239,13 @@ def vision_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPA
     :param csv_path: where the recorder writes its rows.
     :param seed: seed of babbling, reaching task and the controllers.
     :param view_spacing: distance between neighbouring arms in the viewers (m).
+    :param wait_for: more nodes the reaching task waits for, besides the recorder.
     """
     files = (config_file('vision'),) + tuple(params_files)
     specs = []
     arms = [s.namespace for s in STRATEGIES]
     truth = tuple((ns + '/hand_position', ns + '/true_hand_position') for ns in arms)
-    for spec in paper_graph(files, csv_path, seed, view_spacing):
+    for spec in paper_graph(files, csv_path, seed, view_spacing, wait_for):
         if spec.module == 'katana_sm.nodes.arm_sim':
             spec = dataclasses.replace(spec, remaps=spec.remaps + camera_remaps(spec.namespace)
                                        + (('hand_position', 'true_hand_position'),))
@@ -289,6 +311,7 @@ HARDWARE_ARGUMENTS = (
     LaunchArgument('checkpoint', '', 'model checkpoint to start from and save to'),
     LaunchArgument('thread_priority', '0', 'SCHED_FIFO priority 1-99, as the controller '
                    "manager's (0: normal scheduling)", kind=int),
+    WAIT_FOR,
     PARAMS_FILE,
 )
 
@@ -380,7 +403,8 @@ def hardware_graph(values, params_files=(), csv_path=None, seed=None):
                  parameters=one_arm + (('arm.variant', variant),
                                        ('targets', values['targets']),
                                        ('workspace.enabled', values['workspace']))
-                 + _seeded(seed)),
+                 + _seeded(seed)
+                 + (('wait_for_nodes', [RECORDER_NODE, *_waited(values)]),)),
         NodeSpec('katana_sm.nodes.metrics_recorder', params_files=files,
                  remaps=((arm + '/hand_position', values['hand_topic']),),
                  parameters=recorder),
@@ -415,18 +439,20 @@ def hardware_protocol(protocol='paper', params_files=()):
 #: Every graph, by name.
 GRAPHS = {g.name: g for g in (
     Graph('paper', "the paper's set-up: an arm per strategy, babbling, the reaching task "
-                   'and the recorder, in lock-step', (PARAMS_FILE, VIEW_SPACING),
+                   'and the recorder, in lock-step', (PARAMS_FILE, VIEW_SPACING, WAIT_FOR),
           lambda values, files, csv_path, seed: paper_graph(
-              _with_params_file(values, files), csv_path, seed, values['view_spacing'])),
+              _with_params_file(values, files), csv_path, seed, values['view_spacing'],
+              _waited(values))),
     Graph('demo', "the paper's graph on config/demo.yaml's shortened protocol",
-          (PARAMS_FILE, VIEW_SPACING),
+          (PARAMS_FILE, VIEW_SPACING, WAIT_FOR),
           lambda values, files, csv_path, seed: paper_graph(
               (config_file('demo'),) + _with_params_file(values, files), csv_path, seed,
-              values['view_spacing'])),
+              values['view_spacing'], _waited(values))),
     Graph('vision', "the paper's graph with pybullet arms, a camera and a tracker per arm",
-          (PARAMS_FILE, VIEW_SPACING),
+          (PARAMS_FILE, VIEW_SPACING, WAIT_FOR),
           lambda values, files, csv_path, seed: vision_graph(
-              _with_params_file(values, files), csv_path, seed, values['view_spacing'])),
+              _with_params_file(values, files), csv_path, seed, values['view_spacing'],
+              _waited(values))),
     Graph('hardware', "the paper's experiment on one real arm's ros2_control stack, in real "
                       'time: a controller, babbling, the reaching task and the recorder',
           HARDWARE_ARGUMENTS, hardware_graph),

@@ -109,6 +109,23 @@ def test_each_launch_file_declares_its_graphs_arguments_with_their_defaults(laun
     assert [a.choices for a in declared] == [list(a.choices) or None for a in described]
 
 
+@pytest.mark.parametrize('name', sorted(graphs.GRAPHS))
+def test_each_graphs_reaching_task_waits_for_its_recorder_and_a_bags_too(name):
+    from katana_sm.ros.bag import _waiting_also_for, NODE_NAME
+    specs = graphs.graph(name)
+    recorder = [s for s in specs if s.executable == 'metrics_recorder']
+    task, = [s for s in specs if s.executable == 'reaching_task']
+    assert len(recorder) == 1 and recorder[0].name is None  # the node name waited for
+    assert dict(task.parameters)['wait_for_nodes'] == ['metrics_recorder']
+    recorded = _waiting_also_for(task, NODE_NAME)
+    assert dict(recorded.parameters)['wait_for_nodes'] == ['metrics_recorder', NODE_NAME]
+    # A recorder started by hand, through the launch argument.
+    task, = [s for s in graphs.graph(name, arguments={'wait_for_nodes': ' rosbag2_recorder, b'})
+             if s.executable == 'reaching_task']
+    assert dict(task.parameters)['wait_for_nodes'] == ['metrics_recorder', 'rosbag2_recorder',
+                                                       'b']
+
+
 def test_the_paper_launch_has_one_arm_per_strategy_each_controller_on_the_babbling(launch):
     _, nodes = launch('paper.launch.py')
     by_ns = {(n.namespace, n.executable) for n in nodes}

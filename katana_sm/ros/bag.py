@@ -468,6 +468,14 @@ class BagRecorder:
         self._say('warning: ' + text)
 
 
+def _waiting_also_for(spec, node):
+    # The task's wait_for_nodes (its last -p word, as the node reads it) and one more.
+    waited = [v for k, v in spec.parameters if k == 'wait_for_nodes']
+    names = list(waited[-1]) if waited else []
+    return dataclasses.replace(spec, parameters=tuple(spec.parameters) + (
+        ('wait_for_nodes', names + [node]),))
+
+
 def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwargs):
     """
     Run a graph (``launcher.run_graph``) recorded from here; return ``(code, stats)``.
@@ -478,8 +486,7 @@ def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwarg
     from katana_sm.ros.launcher import run_graph
 
     if not topics:
-        specs = [dataclasses.replace(s, parameters=tuple(s.parameters) + (
-                     ('wait_for_nodes', [NODE_NAME]),))
+        specs = [_waiting_also_for(s, NODE_NAME)
                  if s.module == 'katana_sm.nodes.reaching_task' else s for s in specs]
 
     environ = dict(os.environ, **(env or {}))
