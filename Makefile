@@ -7,8 +7,8 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results
 SEED ?= 0
-# make test's pytest-xdist workers: one per core (TEST_WORKERS=0: one process). One
-# more was faster here but broke timed bounds under its load. docs/testing.md.
+# make test's pytest-xdist workers for the tests without processes or DDS: one per core
+# (TEST_WORKERS=0: one process). docs/testing.md.
 TEST_WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
 
 .PHONY: demo test bench lint clean venv
@@ -29,15 +29,21 @@ $(STAMP): setup.py setup.cfg package.xml
 demo: $(STAMP)
 	$(PY) -m katana_sm.cli demo --out $(OUT) --seed $(SEED)
 
-# Two runs: every test that starts no process and no DDS on the workers, then those alone (a
-# loaded machine holds a real-time graph back); make fails if either fails.
+# Two runs at once: the tests of processes and DDS (marked realtime: their bounds are timed)
+# in one process at the normal priority, and beside them, on the workers at the lowest
+# (nice 19: they take what CPU the first leave), the rest, whose report follows. make
+# fails if either fails. docs/testing.md.
 test: $(STAMP)
 	@# Byte-compiled once for the few hundred node processes the tests start (where
 	@# PYTHONDONTWRITEBYTECODE is set, each would compile what it imports again).
 	$(PY) -m compileall -q katana_sm test > /dev/null
-	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile \
-	    -m 'not realtime' test; first=$$?; \
-	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -m realtime test && exit $$first
+	@log=$$(mktemp); \
+	echo "make test: the tests without processes or DDS run beside these, niced; their report follows"; \
+	OPENBLAS_NUM_THREADS=1 nice -n 19 $(PY) -m pytest -q -p no:cacheprovider \
+	    -n $(TEST_WORKERS) --dist loadfile -m 'not realtime' test > $$log 2>&1 & rest=$$!; \
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -m realtime test; timed=$$?; \
+	wait $$rest; code=$$?; cat $$log; rm -f $$log; \
+	[ $$timed -eq 0 ] && exit $$code; exit $$timed
 
 bench: $(STAMP)
 	$(PY) -m benchmarks.run

@@ -245,6 +245,9 @@ def test_a_rerun_runs_only_what_is_missing_and_gives_the_same_front(tmp_path):
     assert sweep.run_sweep(tiny_sweep(seeds=3), out, progress=False)['runs_here'] == 2
 
 
+# It races the sweep it starts (it must kill it before the last run): with make test's
+# other tests at the lowest priority beside it, it runs among those with the CPU first.
+@pytest.mark.realtime
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGKILL])
 def test_a_sweep_killed_midway_is_finished_by_the_same_command(tmp_path, signum):
     out = str(tmp_path / 'out')

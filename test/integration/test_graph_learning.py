@@ -60,15 +60,20 @@ LOCKSTEP_YAML = task_yaml(LOCKSTEP)
 LOCKSTEP_EVALUATIONS = (0, 150, 300)
 
 
-def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None):
+def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None, arms=None):
     """
     Run the paper's graph with ``params`` files (``{name: YAML}``) to the task's end.
 
     :param env_of: ``env_of(spec)`` gives a node's extra environment (default: none).
     :param meddle: ``meddle(nodes, done)`` runs in a thread while the task runs, until
         the :class:`threading.Event` ``done`` is set (before any node is stopped).
+    :param arms: the namespaces of the arms to run (default: every strategy's).
     :return: the conductor's exit code, every node's, the CSV rows, the logs, the wall time.
     """
+    if arms is not None:
+        params = dict(params, **{'arms.yaml': ''.join(
+            f'/{node}:\n  ros__parameters:\n    arms: {list(arms)}\n'
+            for node in ('babbling', 'reaching_task', 'metrics_recorder'))})
     files = []
     for name, text in params.items():
         (tmp / name).write_text(text)
@@ -76,7 +81,8 @@ def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None):
     csv_path = tmp / 'metrics.csv'
     nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log',
                          **(env_of(spec) if env_of else {}))
-             for spec in paper_graph(files, csv_path=str(csv_path))]
+             for spec in paper_graph(files, csv_path=str(csv_path))
+             if arms is None or spec.namespace is None or spec.namespace in arms]
     conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
     started = time.monotonic()
     done = threading.Event()

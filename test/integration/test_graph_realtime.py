@@ -199,16 +199,19 @@ def held_back_run(tmp_path_factory, loopback_node_domain):
     # hand stream with no sample that near. Two holds with the shortest run between
     # them make a 0.44 s gap before any scheduling delay, so the widest gap bridged is
     # 1 s here, not the default 0.5 s, which a loaded machine's delays can pass.
+    # Only the DSM arm runs: the other arms' rows are the other run's (and a third of the
+    # processes is a third of the CPU).
     return run_paper_graph(tmp_path_factory.mktemp('graph_held'),
                            {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML,
                             'held_back.yaml': HELD_BACK_YAML},
-                           timeout_s=300.0, meddle=hold_back('dsm/arm_sim', 0.2, (0.04, 0.1)))
+                           timeout_s=300.0, meddle=hold_back('dsm/arm_sim', 0.2, (0.04, 0.1)),
+                           arms=['/dsm'])
 
 
 def test_a_stop_in_a_gap_of_a_held_back_arms_hand_stream_is_still_measured(held_back_run):
     assert held_back_run['code'] == 0, held_back_run['logs']['reaching_task']
     rows = rows_by_key(held_back_run)
-    assert sorted(rows) == sorted((s, m) for s in EVALUATIONS for m in names())
+    assert sorted(rows) == [(s, 'DSM') for s in EVALUATIONS]
     dsm = [rows[(step, 'DSM')] for step in EVALUATIONS]
     bridged = sum(int(r['bridged']) for r in dsm)
     missing = sum(int(r['missing']) for r in rows.values())
