@@ -215,7 +215,9 @@ def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPAC
     specs.append(NodeSpec('katana_sm.nodes.reaching_task', params_files=files,
                           parameters=_seeded(seed) + (
                               ('wait_for_nodes', [RECORDER_NODE, *wait_for]),)))
-    recorder = (('csv_path', csv_path),) if csv_path else ()
+    # Every hand comes from an arm_sim (transient local): what an arm sent before it found
+    # the recorder is not lost (docs/middleware.md, "The first evaluation whole").
+    recorder = (('durable_hands', True),) + ((('csv_path', csv_path),) if csv_path else ())
     specs.append(NodeSpec('katana_sm.nodes.metrics_recorder', params_files=files,
                           parameters=recorder))
     return specs

@@ -172,8 +172,10 @@ class ArmSim(Node):
         self.joint_pub = self.create_publisher('sensor_msgs/msg/JointState', 'joint_states')
         # A deep history: the recorder measures every stop with these samples, and a
         # reliable writer drops the ones a lagging reader has not taken once it is full.
+        # Transient local: a durable reader that this arm discovers late (pairwise discovery
+        # may wait for the next announcement, seconds) still gets what it missed.
         self.hand_pub = (self.create_publisher('geometry_msgs/msg/PointStamped', 'hand_position',
-                                               depth=1000)
+                                               depth=1000, latched=True)
                          if p['publish_hand'] else None)
         self.diag_pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray',
                                               'diagnostics')

@@ -27,6 +27,11 @@ and when an evaluation has ended and every arm's hand has passed its last stop
 appends one row per model to ``csv_path`` and publishes the rows on ``metrics``
 (``diagnostic_msgs/DiagnosticArray``); at shutdown it writes what still waits. A
 stop left missing is logged with how far the arm's samples on either side were.
+
+``durable_hands: true`` (the simulated graphs') subscribes to the hands transient
+local, so that the samples an arm sent before it had discovered the recorder still
+come (``arm_sim`` keeps its last 1000); each hand's publisher must then be transient
+local too, or the two do not match: a tracker's, on a real arm, usually is not.
 """
 
 import csv
@@ -49,7 +54,8 @@ class MetricsRecorder(Node):
         p = self.declare_parameters({'arms': [s.namespace for s in STRATEGIES],
                                      'csv_path': 'metrics.csv',
                                      'stop_tolerance_s': DEFAULT_TOLERANCE_S,
-                                     'stop_max_gap_s': DEFAULT_MAX_GAP_S})
+                                     'stop_max_gap_s': DEFAULT_MAX_GAP_S,
+                                     'durable_hands': False})
         check_range('stop_tolerance_s', p['stop_tolerance_s'], 0.0, 3600.0)
         check_range('stop_max_gap_s', p['stop_max_gap_s'], 0.0, 3600.0)
         self.check_parameters()  # before csv_path is truncated: a typo must not cost results
@@ -61,7 +67,8 @@ class MetricsRecorder(Node):
                                  self.on_event, depth=1000)
         for arm in self.arms:
             self.create_subscription('geometry_msgs/msg/PointStamped', arm + '/hand_position',
-                                     lambda m, arm=arm: self.on_hand(arm, m), depth=1000)
+                                     lambda m, arm=arm: self.on_hand(arm, m), depth=1000,
+                                     latched=p['durable_hands'])
             self.create_subscription('diagnostic_msgs/msg/DiagnosticArray', arm + '/metrics',
                                      lambda m, arm=arm: self.on_metrics(arm, m))
         if p['csv_path']:

@@ -245,16 +245,16 @@ def test_a_rerun_runs_only_what_is_missing_and_gives_the_same_front(tmp_path):
     assert sweep.run_sweep(tiny_sweep(seeds=3), out, progress=False)['runs_here'] == 2
 
 
-# It races the sweep it starts (it must kill it before the last run): with make test's
-# other tests at the lowest priority beside it, it runs among those with the CPU first.
-@pytest.mark.realtime
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGKILL])
 def test_a_sweep_killed_midway_is_finished_by_the_same_command(tmp_path, signum):
     out = str(tmp_path / 'out')
     command = [sys.executable, '-m', 'katana_sm.cli', 'sweep', 'katana', '--seeds', '8',
                '--out', out, '--workers', '1'] + [f'--set={k}={v}' for k, v in TINY]
+    # Ctrl-C as at a terminal: a run in the background of a shell (make test's niced
+    # pass) ignores SIGINT, and the sweep would inherit that and finish every run.
     running = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, process_group=0)
+                               text=True, process_group=0,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         end = time.monotonic() + 120
         while not os.path.isdir(os.path.join(out, 'runs')) or len(run_files(out)) < 2:

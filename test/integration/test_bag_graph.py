@@ -143,15 +143,15 @@ def test_every_topic_of_the_graph_is_in_the_bag_with_the_recorders_count(mcap_ru
     assert counts['/metrics'] == 4 * len(STRATEGIES)
 
 
-def jazzy_profile():
+def jazzy_profile(durability='volatile'):
     """
-    Return the profile a bag holds for a publisher of this graph (reliable, volatile).
+    Return the profile a bag holds for a publisher of this graph (reliable, ``durability``).
 
     Fast DDS does not put a writer's history in the discovery data, so rmw_fastrtps
     reports it as ``unknown`` with depth 0, and rosbag2 stores that; so do we.
     """
     return {'history': 'unknown', 'depth': 0, 'reliability': 'reliable',
-            'durability': 'volatile', 'deadline': INFINITE, 'lifespan': INFINITE,
+            'durability': durability, 'deadline': INFINITE, 'lifespan': INFINITE,
             'liveliness': 'automatic', 'liveliness_lease_duration': INFINITE,
             'avoid_ros_namespace_conventions': False}
 
@@ -166,7 +166,7 @@ def test_the_metadata_has_jazzys_version_qos_profiles_and_type_hashes(mcap_run):
     # One profile per publisher, as discovery reported it.
     assert events['offered_qos_profiles'] == [jazzy_profile()]
     hand = topics['/dsm/hand_position']['topic_metadata']
-    assert hand['offered_qos_profiles'] == [jazzy_profile()]
+    assert hand['offered_qos_profiles'] == [jazzy_profile('transient_local')]
     for entry in topics.values():
         meta = entry['topic_metadata']
         assert meta['serialization_format'] == 'cdr'
@@ -174,7 +174,8 @@ def test_the_metadata_has_jazzys_version_qos_profiles_and_type_hashes(mcap_run):
     # The MCAP channels carry the same, under the keys Jazzy's MCAP plugin writes.
     scanned, _, problem = _scan_mcap(mcap_run['bag'] / 'bag.mcap')
     assert problem is None
-    assert scanned['/dsm/hand_position'].offered_qos_profiles == [jazzy_profile()]
+    assert scanned['/dsm/hand_position'].offered_qos_profiles == [
+        jazzy_profile('transient_local')]
     assert scanned['/dsm/hand_position'].type_hash == hand['type_description_hash']
 
 

@@ -15,7 +15,7 @@
 """arm_sim takes velocities, positions and trajectories, always within its limits."""
 
 from katana_sm.core.katana import JOINT_HIGH, JOINT_LOW, SPEED_LIMITS_RAD_S
-from nodes_support import float_array, JOINTS
+from nodes_support import float_array, JOINTS, stamp_s
 import numpy as np
 import pytest
 
@@ -55,6 +55,25 @@ def test_arm_sim_starts_mid_range_with_its_joint_names_and_velocities(arm):
     assert tuple(first.name) == JOINTS
     np.testing.assert_allclose(first.position, MID, atol=1e-12)
     assert list(first.velocity) == [0.0] * 4
+
+
+def test_a_durable_reader_found_late_gets_the_hands_sent_before_it_and_a_volatile_not(
+        arm, probe):
+    # What a recorder whose discovery by the arm came late still has of the first stops.
+    _, states = arm
+    probe.spin_for(1.0)  # a second of hands at 100 Hz, before either reader exists
+    joined = stamp_s(states[-1][1].header)
+    late = {True: [], False: []}
+    for latched, got in late.items():
+        probe.node.create_subscription('geometry_msgs/msg/PointStamped', '/arm/hand_position',
+                                       lambda m, got=got: got.append(stamp_s(m.header)),
+                                       depth=1000, latched=latched)
+    assert probe.spin_until(lambda: all(got and got[-1] > joined + 0.5
+                                        for got in late.values()), 30.0)
+    durable, volatile = late[True], late[False]
+    assert sum(t < joined for t in durable) >= 50, durable[:3]
+    assert durable == sorted(durable) and min(durable) <= stamp_s(states[0][1].header) + 0.05
+    assert sum(t < joined - 0.1 for t in volatile) == 0, volatile[:3]
 
 
 def test_velocity_commands_move_each_joint_at_its_speed_clamped_to_the_limit(arm, probe):
