@@ -23,7 +23,8 @@ import pytest
 # Child processes are involved: fail rather than hang if one never answers.
 pytestmark = pytest.mark.timeout(120)
 
-#: Nodes throttle their drop warning to one per 2 s per call site: wait past it.
+#: Nodes throttle their drop warning to one per 2 s per call site and topic: a second
+#: warning from the same one must wait past it.
 THROTTLE_S = 2.2
 
 
@@ -42,7 +43,7 @@ def expect_warning(probe, node, publish, pattern, level='WARN'):
     found = node.wait_log(r'\[' + level + r'\].*' + pattern, timeout_s=15.0, start=start)
     assert found, f'no {level} matching {pattern!r}:\n{node.log()[start:]}'
     assert node.alive(), node.log()
-    probe.spin_for(THROTTLE_S)
+    probe.spin_for(0.3)
     assert node.alive(), node.log()
 
 
@@ -65,6 +66,7 @@ def test_arm_sim_drops_nan_short_and_misnamed_commands_and_still_moves(start_nod
     expect_warning(probe, arm, lambda: velocity.publish(
         float_array(probe, [math.nan, 0.5, 0.5, 0.5])),
         r'dropped a velocity command: velocity command has non-finite values')
+    probe.spin_for(THROTTLE_S)  # the next is a velocity command's again
     expect_warning(probe, arm, lambda: velocity.publish(float_array(probe, [0.5, 0.5])),
                    r'dropped a velocity command: velocity command has 2 values, expected 4')
     expect_warning(probe, arm, lambda: position.publish(
