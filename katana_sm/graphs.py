@@ -181,6 +181,11 @@ def _waited(values):
     return tuple(n.strip() for n in values[WAIT_FOR.name].split(',') if n.strip())
 
 
+def _task_waits_for(more=()):
+    # The reaching task's wait_for_nodes parameter: the graph's recorder, then ``more``.
+    return (('wait_for_nodes', [RECORDER_NODE, *more]),)
+
+
 def _seeded(seed):
     return (('seed', seed),) if seed is not None else ()
 
@@ -213,8 +218,7 @@ def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPAC
     specs.append(NodeSpec('katana_sm.nodes.babbling', params_files=files,
                           parameters=_seeded(seed)))
     specs.append(NodeSpec('katana_sm.nodes.reaching_task', params_files=files,
-                          parameters=_seeded(seed) + (
-                              ('wait_for_nodes', [RECORDER_NODE, *wait_for]),)))
+                          parameters=_seeded(seed) + _task_waits_for(wait_for)))
     # Every hand comes from an arm_sim (transient local): what an arm sent before it found
     # the recorder is not lost (docs/middleware.md, "The first evaluation whole").
     recorder = (('durable_hands', True),) + ((('csv_path', csv_path),) if csv_path else ())
@@ -405,8 +409,7 @@ def hardware_graph(values, params_files=(), csv_path=None, seed=None):
                  parameters=one_arm + (('arm.variant', variant),
                                        ('targets', values['targets']),
                                        ('workspace.enabled', values['workspace']))
-                 + _seeded(seed)
-                 + (('wait_for_nodes', [RECORDER_NODE, *_waited(values)]),)),
+                 + _seeded(seed) + _task_waits_for(_waited(values))),
         NodeSpec('katana_sm.nodes.metrics_recorder', params_files=files,
                  remaps=((arm + '/hand_position', values['hand_topic']),),
                  parameters=recorder),

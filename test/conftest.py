@@ -48,7 +48,8 @@ def _slow_first(item):
 
 
 #: The tests that start node processes or speak DDS: their deadlines and bounds are timed
-#: in real time, so ``make test`` runs them (marked ``realtime``) alone, after the rest.
+#: in real time, so ``make test`` runs them (marked ``realtime``) in one process at the
+#: normal priority, with the others niced beside them.
 _PROCESS_TESTS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), name)
                        for name in ('nodes' + os.sep, 'integration' + os.sep, 'ros' + os.sep,
                                     'sim' + os.sep, 'vision' + os.sep, 'test_loopback_only.py'))

@@ -118,7 +118,8 @@ def test_each_graphs_reaching_task_waits_for_its_recorder_and_a_bags_too(name):
     assert len(recorder) == 1 and recorder[0].name is None  # the node name waited for
     assert dict(task.parameters)['wait_for_nodes'] == ['metrics_recorder']
     recorded = _waiting_also_for(task, NODE_NAME)
-    assert dict(recorded.parameters)['wait_for_nodes'] == ['metrics_recorder', NODE_NAME]
+    assert [v for k, v in recorded.parameters if k == 'wait_for_nodes'] == [
+        ['metrics_recorder', NODE_NAME]]
     # A recorder started by hand, through the launch argument.
     task, = [s for s in graphs.graph(name, arguments={'wait_for_nodes': ' rosbag2_recorder, b'})
              if s.executable == 'reaching_task']

@@ -470,10 +470,9 @@ class BagRecorder:
 
 def _waiting_also_for(spec, node):
     # The task's wait_for_nodes (its last -p word, as the node reads it) and one more.
-    waited = [v for k, v in spec.parameters if k == 'wait_for_nodes']
-    names = list(waited[-1]) if waited else []
-    return dataclasses.replace(spec, parameters=tuple(spec.parameters) + (
-        ('wait_for_nodes', names + [node]),))
+    others = tuple((k, v) for k, v in spec.parameters if k != 'wait_for_nodes')
+    names = list(dict(spec.parameters).get('wait_for_nodes', ()))
+    return dataclasses.replace(spec, parameters=others + (('wait_for_nodes', names + [node]),))
 
 
 def record_graph(specs, output, storage='mcap', topics=(), env=None, **run_kwargs):

@@ -35,8 +35,7 @@ import numpy as np
 import pytest
 import yaml
 
-# The live recorder's stops are timed (a loaded worker lost one): make test runs these alone.
-pytestmark = [pytest.mark.rclpy, pytest.mark.realtime, pytest.mark.timeout(180)]
+pytestmark = [pytest.mark.rclpy, pytest.mark.timeout(180)]
 
 INFINITE = {'sec': 9223372036, 'nsec': 854775807}
 

@@ -71,9 +71,9 @@ def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None, arms=None)
     :return: the conductor's exit code, every node's, the CSV rows, the logs, the wall time.
     """
     if arms is not None:
-        params = dict(params, **{'arms.yaml': ''.join(
-            f'/{node}:\n  ros__parameters:\n    arms: {list(arms)}\n'
-            for node in ('babbling', 'reaching_task', 'metrics_recorder'))})
+        params = dict(params, **{'arms.yaml': yaml.safe_dump(
+            {f'/{node}': {'ros__parameters': {'arms': list(arms)}}
+             for node in ('babbling', 'reaching_task', 'metrics_recorder')})})
     files = []
     for name, text in params.items():
         (tmp / name).write_text(text)

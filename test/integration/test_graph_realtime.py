@@ -59,8 +59,9 @@ import numpy as np
 import pytest
 from test_graph_learning import EVALUATIONS, run_paper_graph, SHORT, SHORT_YAML
 
-# Its bounds hold when the graph has its share of the CPU: make test runs it alone.
-pytestmark = [pytest.mark.realtime, pytest.mark.timeout(600)]
+# Child processes are involved: fail rather than hang if one never answers. (Its bounds
+# are timed: as every test of this folder, it is marked realtime by test/conftest.py.)
+pytestmark = pytest.mark.timeout(600)
 
 RATE_HZ = 50.0
 REALTIME_YAML = f"""

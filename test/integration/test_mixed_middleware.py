@@ -29,8 +29,7 @@ from cyclone_peer import String, type_hash
 from nodes_support import JOINTS
 import pytest
 
-# The drive's distance is timed in real time: make test runs these alone.
-pytestmark = [pytest.mark.rclpy, pytest.mark.realtime, pytest.mark.timeout(120)]
+pytestmark = [pytest.mark.rclpy, pytest.mark.timeout(120)]
 
 MID = [-0.067, 1.0167, -0.0838, -0.0786]
 

@@ -57,8 +57,7 @@ import numpy as np
 import pytest
 
 # Child processes are involved: fail rather than hang if one never answers.
-# The stale-babbling stop is timed in real time: make test runs these alone.
-pytestmark = [pytest.mark.realtime, pytest.mark.timeout(400)]
+pytestmark = pytest.mark.timeout(400)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
