@@ -237,6 +237,8 @@ class CombinedStrategy(Model):
 
     name = 'COMBINED'
     config_class = CombinedConfig
+    #: Its parts that can be another learner's (:meth:`share`): group -> that model's name.
+    shareable = {'as': AbsoluteStrategy.name, 'dsm': DynamicSensoryMotor.name}
 
     def __init__(self, space, config=None, rng=None):
         super().__init__(space, config)
@@ -247,6 +249,7 @@ class CombinedStrategy(Model):
                       'rl': ReinforcementStrategy(space, cfg.rl, rng)}
         self.rule = SwitchRule(cfg, 1)
         self._paused = None
+        self._shared = set()  # the parts another owner feeds (see :meth:`share`)
 
     @property
     def rng(self):
@@ -273,14 +276,42 @@ class CombinedStrategy(Model):
         """Steps each part acted in the current trial, ``{'dsm': k, 'as': k, 'rl': k}``."""
         return dict(zip(PARTS, (int(k) for k in self.rule.chosen[0])))
 
+    def share(self, group, model):
+        """
+        Take ``model``, fed the same stream by its owner, as its part ``group``.
+
+        With the same configuration and the same samples, its AS and DSM learn exactly
+        what a standalone AS and DSM learn: where one stream feeds all three (the
+        harness's random babbling), it reads theirs instead of learning it again.
+        :meth:`learn` and :meth:`reset` then leave that part to its owner; a copy (through
+        :meth:`state_dict`) owns all its parts again.
+
+        :param group: ``'as'`` or ``'dsm'``.
+        :param model: a fresh model of that part's class and configuration.
+        :raises ValueError: for another group, class or configuration, or a model that
+            has learned already.
+        """
+        if group not in ('as', 'dsm'):
+            raise ValueError(f'only the learning parts (as, dsm) can be shared, not {group!r}')
+        part = self.parts[group]
+        if type(model) is not type(part) or model.config != part.config:
+            raise ValueError(f'the shared {group} part must be a {type(part).__name__} with '
+                             f'its configuration')
+        if model.n_neurons or part.n_neurons or not _same_space(model.space, self.space):
+            raise ValueError(f'the shared {group} part must be fresh and of its space')
+        self.parts[group] = model
+        self._shared.add(group)
+
     def learn(self, theta, theta_dot, x_hand):
         """Give the sample to AS and to DSM (RL learns nothing from babbling)."""
-        self.parts['as'].learn(theta, theta_dot, x_hand)
-        self.parts['dsm'].learn(theta, theta_dot, x_hand)
+        for group in ('as', 'dsm'):
+            if group not in self._shared:
+                self.parts[group].learn(theta, theta_dot, x_hand)
 
     def reset(self):
-        for part in self.parts.values():
-            part.reset()
+        for group, part in self.parts.items():
+            if group not in self._shared:
+                part.reset()
         self.rule.reset()
 
     def start_trial(self):
@@ -340,6 +371,7 @@ class CombinedStrategy(Model):
                 raise ValueError(f'the {group} part was saved with another configuration '
                                  'or space than the combined model it is in')
             self.parts[group] = loaded
+        self._shared = set()
         self.rule.load({key[len('rule/'):]: value for key, value in state.items()
                         if key.startswith('rule/')})
 

@@ -322,6 +322,21 @@ def _streams(config):
     return streams
 
 
+def _share_parts(learners):
+    """
+    Let a learner made of parts read those that another learner of the stream learns.
+
+    COMBINED's AS and DSM, beside an AS and a DSM of their configurations, would learn
+    exactly what those learn from the same samples: a third of a seed's babbling, done
+    twice (``CombinedStrategy.share``).
+    """
+    for model in learners.values():
+        for group, name in getattr(model, 'shareable', {}).items():
+            other = learners.get(name)
+            if other is not None and other.config == model.parts[group].config:
+                model.share(group, other)
+
+
 def _babble_stream(config, seed, key, names, tick=None, at_tool=None):
     """
     Babble one stream of a run (see :func:`_streams`) over the whole protocol.
@@ -350,6 +365,7 @@ def _babble_stream(config, seed, key, names, tick=None, at_tool=None):
                        np.random.default_rng(seed) if s.generator else None)
 
     learners = {name: make(name) for name in names}
+    _share_parts(learners)
     if key == 'shared':
         rng_babble = np.random.default_rng(_seed_sequences(seed)[0])
         explorer = RandomBabbling(arm.space, rng_babble, config.babble)

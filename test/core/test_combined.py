@@ -22,6 +22,8 @@ standalone ones learn from the same stream, and that its batched policy takes th
 single model's choices where all three parts act.
 """
 
+import dataclasses
+
 from katana_sm.core.absolute import AbsoluteStrategy
 from katana_sm.core.babbling import RandomBabbling
 from katana_sm.core.combined import (AS, CombinedConfig, CombinedStrategy, distances, DSM,
@@ -222,6 +224,41 @@ def test_its_as_and_dsm_learn_exactly_what_standalone_ones_learn_from_the_same_s
         theta = ARM.step(theta, combined.act(theta, ARM.forward(theta), target))
     assert states_equal(combined.parts['as'], alone_as)
     assert states_equal(combined.parts['dsm'], alone_dsm)
+
+
+def test_sharing_its_parts_it_learns_through_them_once_and_a_copy_owns_its_own():
+    config = katana.make_config()
+    alone = COMBINED.build(ARM.space, config.combined, np.random.default_rng(0))
+    shared = COMBINED.build(ARM.space, config.combined, np.random.default_rng(0))
+    owners = [AbsoluteStrategy(ARM.space, config.as_), DynamicSensoryMotor(ARM.space, config.dsm)]
+    shared.share('as', owners[0])
+    shared.share('dsm', owners[1])
+    # Each sample reaches the shared parts once, through their owners: fed twice, they
+    # would recruit and fit other laws than the COMBINED that learns alone.
+    babble([alone, shared] + owners, 1500, reset_at=(700,))
+    assert owners[1].n_neurons > 10
+    assert shared.parts['as'] is owners[0] and shared.parts['dsm'] is owners[1]
+    assert states_equal(shared, alone)
+    copy = CombinedStrategy.from_state_dict(shared.state_dict())
+    assert copy.parts['dsm'] is not owners[1] and states_equal(copy, alone)
+    babble([copy, alone], 50)
+    assert states_equal(copy, alone)
+
+
+def test_a_part_of_another_kind_configuration_or_history_is_not_shared():
+    config = katana.make_config()
+    combined = COMBINED.build(ARM.space, config.combined, np.random.default_rng(0))
+    other = dataclasses.replace(config.dsm, vigilance=2 * config.dsm.vigilance)
+    learned = AbsoluteStrategy(ARM.space, config.as_)
+    babble([learned], 100)
+    for group, model, words in (
+            ('rl', combined.parts['rl'], 'only the learning parts'),
+            ('as', DynamicSensoryMotor(ARM.space, config.dsm), 'must be a AbsoluteStrategy'),
+            ('dsm', DynamicSensoryMotor(ARM.space, other), 'with its configuration'),
+            ('as', learned, 'must be fresh')):
+        with pytest.raises(ValueError, match=words):
+            combined.share(group, model)
+    assert not combined._shared
 
 
 def test_the_distance_is_one_formula_for_one_arm_and_for_many():

@@ -106,6 +106,23 @@ def test_evaluations_in_a_pool_give_the_results_of_one_process_bit_for_bit(proto
     assert sum(seen) == katana.work_units(config)
 
 
+def test_combined_beside_as_and_dsm_learns_what_it_learns_in_a_stream_of_its_own():
+    # The harness lets COMBINED read the AS and DSM of its stream (the paper's random
+    # babbling feeds all the learners): its snapshots, and so its errors, must be those
+    # of a COMBINED that learns alone, across the tool's reset too.
+    config = katana.make_config({'steps': 600, 'eval.every': 300, 'tool.at_step': 450})
+    names = katana._streams(config)['shared']
+    assert {'AS', 'DSM', 'COMBINED'} <= set(names)
+    beside = katana._babble_stream(config, 0, 'shared', names)['snapshots']
+    alone = katana._babble_stream(config, 0, 'shared', ('COMBINED',))['snapshots']
+    pairs = [(b['COMBINED'], a['COMBINED']) for tool in (False, True)
+             for b, a in zip(beside[tool], alone[tool])]
+    assert len(pairs) == 5 and pairs[-1][1].n_neurons > 20
+    for b, a in pairs:
+        b, a = b.state_dict(), a.state_dict()
+        assert sorted(b) == sorted(a) and all(np.array_equal(b[k], a[k]) for k in a)
+
+
 def test_static_protocol_measures_every_target():
     config = katana.make_config({**TINY, 'eval.protocol': 'static'})
     result = katana.run_seed(config, 0)
