@@ -57,7 +57,7 @@ from katana_sm.core.strategies import names
 from katana_sm.experiments.katana import make_config, run_seed
 import numpy as np
 import pytest
-from test_graph_learning import EVALUATIONS, run_paper_graph, SHORT, SHORT_YAML
+from test_graph_learning import EVALUATIONS, run_paper_graph, SHORT, SHORT_YAML, task_yaml
 
 # Child processes are involved: fail rather than hang if one never answers. (Its bounds
 # are timed: as every test of this folder, it is marked realtime by test/conftest.py.)
@@ -184,7 +184,11 @@ def hold_back(label, held_s, running_s, seed=0):
     return meddle
 
 
-HELD_BACK_YAML = """
+#: The held-back run measures stops, not learning: :data:`SHORT`'s three evaluations of
+#: 8 stops, with 30 babbling steps between them instead of 300 (11 s less of real time).
+HELD_BACK = dict(SHORT, **{'steps': 60, 'eval.every': 30})
+HELD_BACK_EVALUATIONS = (0, 30, 60)
+HELD_BACK_YAML = task_yaml(HELD_BACK) + """
 /metrics_recorder:
   ros__parameters:
     stop_tolerance_s: 0.02
@@ -203,8 +207,7 @@ def held_back_run(tmp_path_factory, loopback_node_domain):
     # Only the DSM arm runs: the other arms' rows are the other run's (and a third of the
     # processes is a third of the CPU).
     return run_paper_graph(tmp_path_factory.mktemp('graph_held'),
-                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML,
-                            'held_back.yaml': HELD_BACK_YAML},
+                           {'realtime.yaml': REALTIME_YAML, 'held_back.yaml': HELD_BACK_YAML},
                            timeout_s=300.0, meddle=hold_back('dsm/arm_sim', 0.2, (0.04, 0.1)),
                            arms=['/dsm'])
 
@@ -212,8 +215,8 @@ def held_back_run(tmp_path_factory, loopback_node_domain):
 def test_a_stop_in_a_gap_of_a_held_back_arms_hand_stream_is_still_measured(held_back_run):
     assert held_back_run['code'] == 0, held_back_run['logs']['reaching_task']
     rows = rows_by_key(held_back_run)
-    assert sorted(rows) == [(s, 'DSM') for s in EVALUATIONS]
-    dsm = [rows[(step, 'DSM')] for step in EVALUATIONS]
+    assert sorted(rows) == [(s, 'DSM') for s in HELD_BACK_EVALUATIONS]
+    dsm = [rows[(step, 'DSM')] for step in HELD_BACK_EVALUATIONS]
     bridged = sum(int(r['bridged']) for r in dsm)
     missing = sum(int(r['missing']) for r in rows.values())
     print(f'held back: DSM {bridged} of {8 * len(dsm)} stops measured across a gap, '
