@@ -42,7 +42,8 @@ test: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 nice -n 19 $(PY) -m pytest -q -p no:cacheprovider \
 	    -n $(TEST_WORKERS) --dist loadfile -m 'not realtime' test > $$log 2>&1 & rest=$$!; \
 	trap 'kill $$rest 2>/dev/null; rm -f $$log; exit 130' INT TERM; \
-	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -m realtime test; timed=$$?; \
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -p no:cacheprovider \
+	    -n $(TEST_WORKERS) --dist loadgroup -m realtime test; timed=$$?; \
 	wait $$rest; code=$$?; cat $$log; rm -f $$log; \
 	[ $$timed -eq 0 ] && exit $$code; exit $$timed
 

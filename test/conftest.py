@@ -55,13 +55,40 @@ _PROCESS_TESTS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), 
                                     'sim' + os.sep, 'vision' + os.sep, 'test_loopback_only.py'))
 
 
+#: The files that run a whole graph (a dozen node processes for half a minute, a core's
+#: worth of CPU): ``make test`` runs the tests of processes and DDS on two workers, and
+#: these all on one of them (their ``xdist_group``), one after the other, so that no graph
+#: ever shares the machine with another. Under a second graph, the real-time graph's
+#: timed numbers left their bounds (docs/testing.md).
+_GRAPH_FILES = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), *name.split('/'))
+                     for name in ('integration/test_graph_realtime.py',
+                                  'integration/test_graph_learning.py',
+                                  'integration/test_graph_best.py',
+                                  'integration/test_bag_graph.py',
+                                  'nodes/test_hardware_graph.py',
+                                  'nodes/test_paper_graph_stack.py',
+                                  'nodes/test_tracker_node.py',
+                                  'test_loopback_only.py'))
+
+
+def _xdist_group(item):
+    # One group per file (a file's module fixtures start its processes once), and one for
+    # every graph file together.
+    path = str(item.path)
+    if path.startswith(_GRAPH_FILES):
+        return 'graphs'
+    return os.path.relpath(path, os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
-    items.sort(key=_slow_first)  # stable: each file's tests keep their order
+    items.sort(key=lambda item: (_slow_first(item), not str(item.path).startswith(_GRAPH_FILES)))
     for item in items:
         if str(item.path).startswith(_GRAPH_DIRS):
             item.add_marker(pytest.mark.rclpy)
         if str(item.path).startswith(_PROCESS_TESTS):
             item.add_marker(pytest.mark.realtime)
+        item.add_marker(pytest.mark.xdist_group(_xdist_group(item)))
     if RCLPY_MISSING is None:
         return
     skip = pytest.mark.skip(reason=f'needs rclpy: {RCLPY_MISSING}')
