@@ -19,24 +19,27 @@ from katana_sm.graphs import config_file
 from katana_sm.profiles import profile_path
 import numpy as np
 import pytest
-from test_graph_learning import by_model, EVALUATIONS, run_paper_graph, SHORT, SHORT_YAML
+from test_graph_learning import (by_model, LOCKSTEP, LOCKSTEP_EVALUATIONS, LOCKSTEP_YAML,
+                                 run_paper_graph)
 
 pytestmark = pytest.mark.timeout(300)
 
-#: Shorter goals, so that a 600-step run holds several and their trips home.
-GOALS_YAML = """
+#: Shorter goals, so that the lock-step graph's 300-step run holds several and their
+#: trips home. (In lock-step, the graph's numbers are the harness's at any length.)
+GOAL_EVERY = 30
+GOALS_YAML = f"""
 /babbling:
   ros__parameters:
     babble:
-      goal_every: 60
+      goal_every: {GOAL_EVERY}
 /dsm/dsm_controller:
   ros__parameters:
     babble:
-      goal_every: 60
+      goal_every: {GOAL_EVERY}
 /combined/combined_controller:
   ros__parameters:
     babble:
-      goal_every: 60
+      goal_every: {GOAL_EVERY}
 """
 
 
@@ -45,7 +48,7 @@ def best_run(tmp_path_factory, loopback_node_domain):
     with open(profile_path('best'), encoding='utf-8') as stream:
         best = stream.read()
     return run_paper_graph(tmp_path_factory.mktemp('best'),
-                           {'short.yaml': SHORT_YAML, 'best.yaml': best,
+                           {'lockstep.yaml': LOCKSTEP_YAML, 'best.yaml': best,
                             'goals.yaml': GOALS_YAML}, timeout_s=250.0)
 
 
@@ -58,8 +61,8 @@ def test_the_best_profile_is_a_params_file_the_graph_and_the_harness_read_alike(
 def test_under_the_best_profile_the_graph_reaches_as_the_harness_does(best_run):
     assert best_run['code'] == 0, best_run['logs']['reaching_task']
     assert all(code == 0 for code in best_run['codes'].values()), best_run['codes']
-    config = make_config(dict(SHORT, **{'eval.static_targets': 2, 'eval.static_steps': 2,
-                                        'babble.goal_every': 60}), profile='best')
+    config = make_config(dict(LOCKSTEP, **{'eval.static_targets': 2, 'eval.static_steps': 2,
+                                           'babble.goal_every': GOAL_EVERY}), profile='best')
     result = run_seed(config)
     # DSM and COMBINED sought goals of their own (and went home between them) on their
     # arms, COMBINED through its rule, between trials that must leave its babbling be...
@@ -70,7 +73,7 @@ def test_under_the_best_profile_the_graph_reaches_as_the_harness_does(best_run):
                for model in ('AS', 'DSM', 'COMBINED')}
     for model in ('AS', 'DSM', 'COMBINED'):
         rows = by_model(best_run['rows'], model)
-        assert sorted(rows) == list(EVALUATIONS)
+        assert sorted(rows) == list(LOCKSTEP_EVALUATIONS)
         for step, row in rows.items():
             ev = harness[(step, model)]
             # ...and the graph's arm went exactly where the harness's did.

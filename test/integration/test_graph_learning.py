@@ -49,8 +49,8 @@ def task_yaml(protocol):
 
 SHORT_YAML = task_yaml(SHORT)
 EVALUATIONS = (0, 300, 600)
-#: The lock-step graph's own protocol, half of :data:`SHORT` (which the real-time and
-#: best-profile graphs keep, their bounds measured with it): 300 babbling steps, an
+#: The lock-step graphs' protocol, half of :data:`SHORT` (which the real-time graph
+#: keeps, its bounds measured with it): 300 babbling steps, an
 #: evaluation every 150 of 120 iterations and 8 stops. Lock-step numbers are the
 #: harness's exactly at any length; the harness halves AS's and DSM's step-0 error by
 #: step 150 and 300 here too (seed 0, mm: 308 at step 0; AS 52 and 75, DSM 27 and 27).
