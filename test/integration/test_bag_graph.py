@@ -64,7 +64,7 @@ def demo_run(tmp_path_factory):
     assert code == 0, 'the graph did not run to its end'
     live = read_csv(csv_path)
     return {storage: {'bag': tmp / storage / 'bag', 'live': live, 'csv': csv_path,
-                      'stats': run_stats, 'tmp': tmp / storage}
+                      'stats': run_stats, 'tmp': tmp / storage, 'storage': storage}
             for storage, run_stats in (('mcap', stats), ('sqlite', beside.stats()))}
 
 
@@ -79,9 +79,15 @@ def sqlite_run(demo_run):
 
 
 def analysed(run):
-    """Return the analysis of a recording (into its ``analysis``), made once per module."""
+    """
+    Return the analysis of a recording (into its ``analysis``), made once per module.
+
+    The figures are drawn from the mcap bag only: they come from the same decoded
+    messages whatever the storage, and drawing them is most of an analysis's time.
+    """
     if 'summary' not in run:
-        run['summary'] = analyze(run['bag'], run['tmp'] / 'analysis')
+        run['summary'] = analyze(run['bag'], run['tmp'] / 'analysis',
+                                 figures=run['storage'] == 'mcap')
     return run['summary']
 
 

@@ -53,7 +53,9 @@ learns out of step badly; none is a speed target.
 
 import signal
 
+from katana_sm.core.protocol import build_tasks
 from katana_sm.core.strategies import names
+from katana_sm.experiments import katana
 from katana_sm.experiments.katana import make_config, run_seed
 import numpy as np
 import pytest
@@ -99,9 +101,13 @@ def realtime_run(tmp_path_factory, loopback_node_domain):
                            timeout_s=300.0)
 
 
+def harness_config(seed=0):
+    return make_config(dict(SHORT, **{'eval.static_targets': 2, 'eval.static_steps': 2,
+                                      'seed': seed}))
+
+
 def harness_evaluations(seed=0):
-    config = make_config(dict(SHORT, **{'eval.static_targets': 2, 'eval.static_steps': 2,
-                                        'seed': seed}))
+    config = harness_config(seed)
     return {(ev['step'], model): (ev['neurons'][model], float(np.mean(ev['errors'][model])))
             for ev in run_seed(config)['evaluations'] for model in names()}
 
@@ -153,9 +159,27 @@ def test_real_time_learns_as_the_lock_step_harness_does_within_stated_bounds(
         assert dsm < float(rows[(0, 'DSM')]['mean_m']) / 3 and dsm <= 4 * error, dsm
 
 
-def test_real_time_rl_is_within_the_harness_distribution(realtime_run):
-    seeds = [harness_evaluations(seed) for seed in range(20)]
-    pooled = [errors[(step, 'RL')][1] for errors in seeds for step in EVALUATIONS]
+def harness_rl_errors(seed):
+    """
+    Return RL's mean error (m) at each of :data:`EVALUATIONS` of the harness's ``seed``.
+
+    RL learns nothing from babbling: the harness builds it afresh for each evaluation,
+    with that trial's generator, so its errors need no babbling (a twentieth of the
+    seed's time; the test checks seed 0 against the whole run).
+    """
+    config = harness_config(seed)
+    arm = config.arm.body(config.tool.length)
+    generators = (np.random.default_rng(s) for s in katana._seed_sequences(seed)[1:])
+    tasks = build_tasks(config, arm, arm.with_tool(config.tool.length), *generators, seed)
+    errors = katana._evaluate_model(config, arm, tasks['sequences'], 'RL', None,
+                                    [(step, False) for step in EVALUATIONS], seed)
+    return [float(np.mean(row)) for row in errors]
+
+
+def test_real_time_rl_is_within_the_harness_distribution(realtime_run, harness):
+    seeds = [harness_rl_errors(seed) for seed in range(20)]
+    assert seeds[0] == [harness[(step, 'RL')][1] for step in EVALUATIONS]
+    pooled = [error for errors in seeds for error in errors]
     low, high = 0.5 * min(pooled), 1.5 * max(pooled)
     rows = rows_by_key(realtime_run)
     for step in EVALUATIONS:
