@@ -32,7 +32,7 @@ from katana_sm.experiments import sweep
 import node_harness
 import pytest
 
-from test_sweep import run_files, tiny_sweep
+from test_sweep import run_files, tiny_sweep, TOY_SHORT
 
 LOOPBACK = '127.0.0.1'
 
@@ -166,11 +166,12 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(tmp_path, cluster):
     cluster.wait_for_workers(2)
     doomed, survivor = cluster.worker_address('doomed'), cluster.worker_address('survivor')
     out = tmp_path / 'dask'
-    # The toy's own protocol: runs of a second or two, long enough to be caught running.
+    # The toy on a short protocol: runs of about two seconds, long enough to be caught
+    # running (its own protocol's take eight).
     grid = 'dsm.vigilance=0.05,0.2'  # four runs, two per worker
     command = [sys.executable, '-m', 'katana_sm.cli', 'sweep', 'toy', '--grid', grid,
                '--seeds', '2', '--out', str(out), '--executor', 'dask', '--scheduler',
-               cluster.address]
+               cluster.address] + [f'--set={k}={v}' for k, v in TOY_SHORT]
     with get_task_stream(client=cluster.client) as stream:
         running = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                    text=True)
@@ -197,8 +198,8 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(tmp_path, cluster):
     assert list(cluster.client.scheduler_info(n_workers=-1)['workers']) == [survivor]
     # And the sweep's result is complete and the same as on local processes.
     local = tmp_path / 'local'
-    sweep.run_sweep(sweep.Sweep('toy', sweep.parse_grid([grid]), 2), str(local), workers=2,
-                    progress=False)
+    sweep.run_sweep(sweep.Sweep('toy', sweep.parse_grid([grid]), 2, TOY_SHORT), str(local),
+                    workers=2, progress=False)
     assert read(local / 'front.csv') == read(out / 'front.csv')
     assert records(str(local)) == records(str(out))
 
