@@ -313,7 +313,7 @@ class Progress:
 
 
 def run_sweep(sweep, out_dir, executor='local', workers=None, scheduler=None, progress=True,
-              stream=None):
+              stream=None, figures=True):
     """
     Run a sweep (or finish one) and write its fronts to ``out_dir``.
 
@@ -323,6 +323,8 @@ def run_sweep(sweep, out_dir, executor='local', workers=None, scheduler=None, pr
     :param workers: local processes (default: the cores available).
     :param scheduler: the Dask scheduler's address, e.g. ``tcp://127.0.0.1:8786``.
     :param progress: report progress on ``stream`` (default stderr).
+    :param figures: draw the fronts (``front_*.png``, ``fronts.png``); without them, the
+        tables only, and the figures of an earlier call are removed.
     :return: the summary (also ``summary.json``), with ``files`` written.
     :raises ConfigError: for a bad grid, parameter or executor option (nothing has run).
     :raises SweepError: for a directory of another sweep, a bad run file, an unreachable
@@ -369,7 +371,7 @@ def run_sweep(sweep, out_dir, executor='local', workers=None, scheduler=None, pr
     summary['runs_here'] = len(todo)
     summary['runs_time_s'] = runs_time
     summary['wall_time_s'] = time.perf_counter() - started
-    summary['files'] = sweep_outputs.write_all(plan, summary, out_dir)
+    summary['files'] = sweep_outputs.write_all(plan, summary, out_dir, figures)
     return summary
 
 
@@ -398,6 +400,8 @@ def add_sweep_arguments(parser):
     parser.add_argument('--scheduler', default=None, metavar='tcp://HOST:PORT',
                         help="dask: the address of a running 'dask scheduler'")
     parser.add_argument('--quiet', action='store_true', help='no progress')
+    parser.add_argument('--no-figures', action='store_true',
+                        help='write the fronts as tables only (front.csv, summary.md)')
     parser.set_defaults(func=cmd_sweep)
 
 
@@ -407,7 +411,7 @@ def cmd_sweep(args):
                   tuple(parse_assignments(args.set).items()), args.profile, args.zip)
     try:
         summary = run_sweep(sweep, args.out, args.executor, args.workers, args.scheduler,
-                            progress=not args.quiet)
+                            progress=not args.quiet, figures=not args.no_figures)
     except SweepError as err:
         print(f'katana-sm sweep: error: {err}', file=sys.stderr)
         return 2

@@ -168,6 +168,12 @@ def _finish_front(fig, ax, plan, rows, models, path):
     return finish(fig, ax, path, title, NEURONS_LABEL, ylabel, legend=False)
 
 
+def figure_paths(plan, out_dir):
+    """Return the paths :func:`write_figures` writes: one front per model, then all."""
+    return ([os.path.join(out_dir, f'front_{model}.png') for model in plan.experiment.fronts]
+            + [os.path.join(out_dir, 'fronts.png')])
+
+
 def write_figures(plan, rows, out_dir):
     """Write one front per model with neurons, and all of them together; return paths."""
     paths = []
@@ -234,15 +240,25 @@ def summary_markdown(plan, summary):
     return '\n'.join(lines)
 
 
-def write_all(plan, summary, out_dir):
-    """Write ``front.csv``, the fronts, ``summary.json`` and ``summary.md``; return paths."""
+def write_all(plan, summary, out_dir, figures=True):
+    """
+    Write ``front.csv``, the fronts, ``summary.json`` and ``summary.md``; return paths.
+
+    :param figures: also draw the fronts. Without them, the figures of an earlier call
+        are removed: they would no longer show ``front.csv``.
+    """
     rows = summary['front']
     paths = []
     path = os.path.join(out_dir, 'front.csv')
     with open(path, 'w', encoding='utf-8', newline='') as stream:
         stream.write(front_csv(plan, rows))
     paths.append(path)
-    paths += write_figures(plan, rows, out_dir)
+    if figures:
+        paths += write_figures(plan, rows, out_dir)
+    else:
+        for stale in figure_paths(plan, out_dir):
+            if os.path.exists(stale):
+                os.unlink(stale)
     path = os.path.join(out_dir, 'summary.md')
     with open(path, 'w', encoding='utf-8') as stream:
         stream.write(summary_markdown(plan, summary))

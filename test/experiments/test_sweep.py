@@ -85,7 +85,8 @@ def test_a_bad_grid_is_refused_naming_its_key_before_anything_runs(tmp_path, ite
     out = tmp_path / 'out'
     with pytest.raises(ConfigError) as err:
         grid = sweep.parse_grid(items)
-        sweep.run_sweep(sweep.Sweep('katana', grid, 1, TINY), str(out), progress=False)
+        sweep.run_sweep(sweep.Sweep('katana', grid, 1, TINY), str(out), progress=False,
+                        figures=False)
     assert err.value.key == key
     assert words in str(err.value)
     assert not out.exists()
@@ -105,7 +106,7 @@ def test_a_bad_grid_is_refused_naming_its_key_before_anything_runs(tmp_path, ite
 ])
 def test_bad_seeds_sets_zips_and_profiles_are_refused_naming_them(tmp_path, make, key):
     with pytest.raises(ConfigError) as err:
-        sweep.run_sweep(make(), str(tmp_path / 'out'), progress=False)
+        sweep.run_sweep(make(), str(tmp_path / 'out'), progress=False, figures=False)
     assert err.value.key == key
     assert not (tmp_path / 'out').exists()
 
@@ -119,7 +120,8 @@ def test_bad_seeds_sets_zips_and_profiles_are_refused_naming_them(tmp_path, make
 ])
 def test_executor_options_are_checked_before_anything_runs(tmp_path, options, key):
     with pytest.raises(ConfigError) as err:
-        sweep.run_sweep(tiny_sweep(), str(tmp_path / 'out'), progress=False, **options)
+        sweep.run_sweep(tiny_sweep(), str(tmp_path / 'out'), progress=False, figures=False,
+                        **options)
     assert err.value.key == key
     assert not (tmp_path / 'out').exists()
 
@@ -148,7 +150,7 @@ def test_zipped_grids_pair_their_values_and_a_product_crosses_them():
 
 def test_each_run_is_the_experiments_own_run_and_the_front_aggregates_the_seeds(tmp_path):
     out = str(tmp_path / 'out')
-    summary = sweep.run_sweep(tiny_sweep(), out, workers=2, progress=False)
+    summary = sweep.run_sweep(tiny_sweep(), out, workers=2, progress=False, figures=False)
     assert summary['runs'] == 4 and summary['runs_here'] == 4 and len(run_files(out)) == 4
     rows = read_csv(os.path.join(out, 'front.csv'))
     assert [r['model'] for r in rows] == [m for m in katana.MODELS for _ in range(2)]
@@ -194,11 +196,30 @@ def test_the_outputs_are_written_and_record_the_profile(tmp_path):
     assert text.count('| DSM |') == 2
 
 
+def test_without_figures_the_tables_are_written_and_earlier_figures_removed(tmp_path, capsys):
+    out = str(tmp_path / 'out')
+    sweep.run_sweep(tiny_sweep(seeds=1), out, workers=1, progress=False)
+    with open(os.path.join(out, 'front.csv'), 'rb') as stream:
+        front = stream.read()
+    assert os.path.exists(os.path.join(out, 'fronts.png'))
+    code = cli.main(['sweep', 'katana', '--grid', 'dsm.vigilance=0.005,0.02', '--seeds', '1',
+                     '--out', out, '--quiet', '--no-figures']
+                    + [f'--set={k}={v}' for k, v in TINY])
+    assert code == 0 and '0 run(s) here' in capsys.readouterr().out
+    # They would no longer show front.csv, were it to change: gone, and none listed.
+    assert not [name for name in os.listdir(out) if name.endswith('.png')]
+    with open(os.path.join(out, 'front.csv'), 'rb') as stream:
+        assert stream.read() == front
+    with open(os.path.join(out, 'summary.json'), encoding='utf-8') as stream:
+        files = json.load(stream)['files']
+    assert files and not [f for f in files if f.endswith('.png')]
+
+
 def test_the_toy_sweeps_through_its_own_run_and_summary(tmp_path):
     out = str(tmp_path / 'out')
     grid = sweep.parse_grid(['as.vigilance=0.95,0.8', 'dsm.vigilance=0.05,0.2'])
     plan = sweep.Sweep('toy', grid, 2, TOY_SHORT, zipped=True)
-    sweep.run_sweep(plan, out, workers=2, progress=False)
+    sweep.run_sweep(plan, out, workers=2, progress=False, figures=False)
     rows = {(r['model'], r['as.vigilance']): r for r in read_csv(os.path.join(out, 'front.csv'))}
     for as_value, dsm_value in (('0.95', '0.05'), ('0.8', '0.2')):
         config = toy.make_config(dict(TOY_SHORT, **{'as.vigilance': as_value,
@@ -217,8 +238,8 @@ def test_the_toy_sweeps_through_its_own_run_and_summary(tmp_path):
 
 def test_one_or_two_workers_give_the_same_bytes(tmp_path):
     one, two = str(tmp_path / 'one'), str(tmp_path / 'two')
-    sweep.run_sweep(tiny_sweep(), one, workers=1, progress=False)
-    sweep.run_sweep(tiny_sweep(), two, workers=2, progress=False)
+    sweep.run_sweep(tiny_sweep(), one, workers=1, progress=False, figures=False)
+    sweep.run_sweep(tiny_sweep(), two, workers=2, progress=False, figures=False)
     with open(os.path.join(one, 'front.csv'), 'rb') as a, \
             open(os.path.join(two, 'front.csv'), 'rb') as b:
         assert a.read() == b.read()
@@ -229,27 +250,29 @@ def test_one_or_two_workers_give_the_same_bytes(tmp_path):
 
 def test_a_rerun_runs_only_what_is_missing_and_gives_the_same_front(tmp_path):
     out = str(tmp_path / 'out')
-    sweep.run_sweep(tiny_sweep(), out, workers=2, progress=False)
+    sweep.run_sweep(tiny_sweep(), out, workers=2, progress=False, figures=False)
     with open(os.path.join(out, 'front.csv'), 'rb') as stream:
         front = stream.read()
     files = run_files(out)
     os.unlink(os.path.join(out, 'runs', files[1]))  # as if the sweep had been killed
     kept = {f: os.stat(os.path.join(out, 'runs', f)).st_mtime_ns for f in files if f != files[1]}
-    summary = sweep.run_sweep(tiny_sweep(), out, workers=2, progress=False)
+    summary = sweep.run_sweep(tiny_sweep(), out, workers=2, progress=False, figures=False)
     assert summary['runs_here'] == 1 and run_files(out) == files
     assert {f: os.stat(os.path.join(out, 'runs', f)).st_mtime_ns for f in kept} == kept
     with open(os.path.join(out, 'front.csv'), 'rb') as stream:
         assert stream.read() == front
-    assert sweep.run_sweep(tiny_sweep(), out, progress=False)['runs_here'] == 0
+    assert sweep.run_sweep(tiny_sweep(), out, progress=False, figures=False)['runs_here'] == 0
     # More seeds later: only the new ones run.
-    assert sweep.run_sweep(tiny_sweep(seeds=3), out, progress=False)['runs_here'] == 2
+    again = sweep.run_sweep(tiny_sweep(seeds=3), out, progress=False, figures=False)
+    assert again['runs_here'] == 2
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGKILL])
 def test_a_sweep_killed_midway_is_finished_by_the_same_command(tmp_path, signum):
     out = str(tmp_path / 'out')
     command = [sys.executable, '-m', 'katana_sm.cli', 'sweep', 'katana', '--seeds', '8',
-               '--out', out, '--workers', '1'] + [f'--set={k}={v}' for k, v in TINY]
+               '--out', out, '--workers', '1', '--no-figures']
+    command += [f'--set={k}={v}' for k, v in TINY]
     # Ctrl-C as at a terminal: a run in the background of a shell (make test's niced
     # pass) ignores SIGINT, and the sweep would inherit that and finish every run.
     running = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -274,7 +297,7 @@ def test_a_sweep_killed_midway_is_finished_by_the_same_command(tmp_path, signum)
     assert finished.returncode == 0, finished.stderr
     assert f'{8 - done} run(s) here' in finished.stdout and len(run_files(out)) == 8
     clean = str(tmp_path / 'clean')
-    sweep.run_sweep(tiny_sweep(grid=(), seeds=8), clean, workers=2, progress=False)
+    sweep.run_sweep(tiny_sweep(grid=(), seeds=8), clean, workers=2, progress=False, figures=False)
     with open(os.path.join(out, 'front.csv'), 'rb') as a, \
             open(os.path.join(clean, 'front.csv'), 'rb') as b:
         assert a.read() == b.read()
@@ -292,11 +315,12 @@ def test_a_failed_run_stops_the_sweep_and_keeps_the_finished_runs(tmp_path, monk
     monkeypatch.setattr(katana, 'run_seed', fail_second_seed)
     out = str(tmp_path / 'out')
     with pytest.raises(sweep.SweepError) as err:
-        sweep.run_sweep(tiny_sweep(grid=()), out, workers=1, progress=False)
+        sweep.run_sweep(tiny_sweep(grid=()), out, workers=1, progress=False, figures=False)
     assert 'the arm caught fire' in str(err.value) and '1 finished runs are kept' in str(err.value)
     assert len(run_files(out)) == 1
     monkeypatch.setattr(katana, 'run_seed', real)
-    assert sweep.run_sweep(tiny_sweep(grid=()), out, progress=False)['runs_here'] == 1
+    rest = sweep.run_sweep(tiny_sweep(grid=()), out, progress=False, figures=False)
+    assert rest['runs_here'] == 1
 
 
 @pytest.mark.parametrize('other, words', [
@@ -307,10 +331,10 @@ def test_a_failed_run_stops_the_sweep_and_keeps_the_finished_runs(tmp_path, monk
 ])
 def test_a_directory_of_another_sweep_is_refused_naming_it(tmp_path, other, words):
     out = str(tmp_path / 'out')
-    sweep.run_sweep(tiny_sweep(seeds=1), out, progress=False)
+    sweep.run_sweep(tiny_sweep(seeds=1), out, progress=False, figures=False)
     before = run_files(out)
     with pytest.raises(sweep.SweepError) as err:
-        sweep.run_sweep(other(), out, progress=False)
+        sweep.run_sweep(other(), out, progress=False, figures=False)
     assert out in str(err.value) and words in str(err.value)
     assert run_files(out) == before
 
@@ -341,12 +365,12 @@ def test_a_profile_is_applied_recorded_and_a_directory_of_another_profile_refuse
 
 def test_a_corrupt_or_foreign_run_file_is_refused_naming_it(tmp_path):
     out = str(tmp_path / 'out')
-    sweep.run_sweep(tiny_sweep(seeds=1), out, progress=False)
+    sweep.run_sweep(tiny_sweep(seeds=1), out, progress=False, figures=False)
     first, second = (os.path.join(out, 'runs', f) for f in run_files(out))
     with open(first, 'w', encoding='utf-8') as stream:
         stream.write('{"format": 1, "record": ')
     with pytest.raises(sweep.SweepError) as err:
-        sweep.run_sweep(tiny_sweep(seeds=1), out, progress=False)
+        sweep.run_sweep(tiny_sweep(seeds=1), out, progress=False, figures=False)
     assert first in str(err.value)
     os.unlink(first)
     with open(second, encoding='utf-8') as stream:
@@ -355,7 +379,7 @@ def test_a_corrupt_or_foreign_run_file_is_refused_naming_it(tmp_path):
     with open(second, 'w', encoding='utf-8') as stream:
         json.dump(data, stream)
     with pytest.raises(sweep.SweepError) as err:
-        sweep.run_sweep(tiny_sweep(seeds=1), out, progress=False)
+        sweep.run_sweep(tiny_sweep(seeds=1), out, progress=False, figures=False)
     assert second in str(err.value)
 
 
@@ -382,12 +406,13 @@ class Terminal(io.StringIO):
 
 def test_progress_is_plain_lines_off_a_terminal_and_a_bar_on_one(tmp_path):
     lines = io.StringIO()
-    sweep.run_sweep(tiny_sweep(), str(tmp_path / 'a'), workers=1, stream=lines)
+    sweep.run_sweep(tiny_sweep(), str(tmp_path / 'a'), workers=1, stream=lines, figures=False)
     text = lines.getvalue()
     assert '4 runs (2 grid point(s) x 2 seed(s)), 0 already' in text
     assert 'sweep: 4/4 runs done' in text and 'left' in text and '\r' not in text
     terminal = Terminal()
-    sweep.run_sweep(tiny_sweep(seeds=3), str(tmp_path / 'a'), workers=1, stream=terminal)
+    sweep.run_sweep(tiny_sweep(seeds=3), str(tmp_path / 'a'), workers=1, stream=terminal,
+                    figures=False)
     text = terminal.getvalue()
     assert '\r' in text and '6/6' in text and 'sweep: ' in text
     assert 'runs done' not in text

@@ -115,7 +115,8 @@ def sweep_command(out, scheduler, *extra):
     """The CLI of a tiny Katana sweep, as a user would type it."""
     spec = tiny_sweep()
     args = [sys.executable, '-m', 'katana_sm.cli', 'sweep', 'katana', '--seeds',
-            str(spec.seeds), '--out', str(out), '--executor', 'dask', '--scheduler', scheduler]
+            str(spec.seeds), '--out', str(out), '--executor', 'dask', '--scheduler', scheduler,
+            '--no-figures']
     args += [f'--grid={k}={",".join(v)}' for k, v in spec.grid]
     args += [f'--set={k}={v}' for k, v in spec.sets]
     return args + list(extra)
@@ -143,7 +144,7 @@ def test_the_dask_executor_gives_exactly_the_numbers_of_local_processes(tmp_path
     cluster.add_worker('bare')
     cluster.wait_for_workers(2)
     local, remote = tmp_path / 'local', tmp_path / 'dask'
-    sweep.run_sweep(tiny_sweep(), str(local), workers=2, progress=False)
+    sweep.run_sweep(tiny_sweep(), str(local), workers=2, progress=False, figures=False)
     with get_task_stream(client=cluster.client) as stream:
         done = subprocess.run(sweep_command(remote, cluster.address), capture_output=True,
                               text=True, timeout=300)
@@ -171,7 +172,7 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(tmp_path, cluster):
     grid = 'dsm.vigilance=0.05,0.2'  # four runs, two per worker
     command = [sys.executable, '-m', 'katana_sm.cli', 'sweep', 'toy', '--grid', grid,
                '--seeds', '2', '--out', str(out), '--executor', 'dask', '--scheduler',
-               cluster.address] + [f'--set={k}={v}' for k, v in TOY_SHORT]
+               cluster.address, '--no-figures'] + [f'--set={k}={v}' for k, v in TOY_SHORT]
     with get_task_stream(client=cluster.client) as stream:
         running = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                    text=True)
@@ -199,7 +200,7 @@ def test_a_worker_killed_mid_sweep_costs_only_its_runs(tmp_path, cluster):
     # And the sweep's result is complete and the same as on local processes.
     local = tmp_path / 'local'
     sweep.run_sweep(sweep.Sweep('toy', sweep.parse_grid([grid]), 2, TOY_SHORT), str(local),
-                    workers=2, progress=False)
+                    workers=2, progress=False, figures=False)
     assert read(local / 'front.csv') == read(out / 'front.csv')
     assert records(str(local)) == records(str(out))
 
@@ -208,11 +209,11 @@ def test_a_sweep_resumed_on_dask_runs_only_what_is_missing(tmp_path, cluster):
     cluster.add_worker('only')
     cluster.wait_for_workers(1)
     out = tmp_path / 'out'
-    sweep.run_sweep(tiny_sweep(), str(out), workers=2, progress=False)
+    sweep.run_sweep(tiny_sweep(), str(out), workers=2, progress=False, figures=False)
     front = read(out / 'front.csv')
     os.unlink(out / 'runs' / run_files(str(out))[0])
     summary = sweep.run_sweep(tiny_sweep(), str(out), executor='dask',
-                              scheduler=cluster.address, progress=False)
+                              scheduler=cluster.address, progress=False, figures=False)
     assert summary['runs_here'] == 1 and read(out / 'front.csv') == front
 
 
@@ -221,5 +222,5 @@ def test_an_unreachable_scheduler_is_an_error_naming_it(tmp_path, monkeypatch):
     address = f'tcp://{LOOPBACK}:9'  # discard: nothing listens there
     with pytest.raises(sweep.SweepError) as err:
         sweep.run_sweep(tiny_sweep(), str(tmp_path / 'out'), executor='dask', scheduler=address,
-                        progress=False)
+                        progress=False, figures=False)
     assert address in str(err.value)
