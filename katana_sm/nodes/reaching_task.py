@@ -118,8 +118,11 @@ class ReachingTask(Node):
         else:
             self.target_pub = self.create_publisher('geometry_msgs/msg/PointStamped',
                                                     '/target_position')
+        # Transient local: a recorder whose reader this publisher matches late (discovery
+        # is pairwise; the start waits only for the graph to show the reader) still gets
+        # the events sent before, if it reads them so, as a bag recorder does.
         self.event_pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray',
-                                               '/experiment/events', depth=1000)
+                                               '/experiment/events', depth=1000, latched=True)
         self._stamps = {}
         self._phases = {}
         for arm in self.arms:

@@ -168,8 +168,10 @@ def test_the_metadata_has_jazzys_version_qos_profiles_and_type_hashes(mcap_run):
     assert info['relative_file_paths'] == ['bag.mcap']
     topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
     events = topics['/experiment/events']['topic_metadata']
-    # One profile per publisher, as discovery reported it.
-    assert events['offered_qos_profiles'] == [jazzy_profile()]
+    # One profile per publisher, as discovery reported it. The task's events and the
+    # arms' hands are transient local, so that a recorder matched late still gets what
+    # was sent before (the bag's recorder then reads them so).
+    assert events['offered_qos_profiles'] == [jazzy_profile('transient_local')]
     hand = topics['/dsm/hand_position']['topic_metadata']
     assert hand['offered_qos_profiles'] == [jazzy_profile('transient_local')]
     for entry in topics.values():
@@ -193,7 +195,7 @@ def test_the_sqlite3_bag_stores_qos_and_type_hash_in_its_topics_table(sqlite_run
     finally:
         conn.close()
     qos, digest = rows['/experiment/events']
-    assert yaml.safe_load(qos) == [jazzy_profile()]
+    assert yaml.safe_load(qos) == [jazzy_profile('transient_local')]
     assert digest == STORE.hash_rihs01('diagnostic_msgs/msg/DiagnosticArray')
 
 
