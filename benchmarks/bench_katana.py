@@ -16,7 +16,9 @@
 Speed of the Katana experiment: steps per second per model, and the protocol's wall time.
 
 Learning is measured on a babbling stream (every strategy that learns, together, as in
-the experiment) beside the same loop without learners (babbling and kinematics only).
+the experiment) beside the same loop without learners (babbling and kinematics only), and
+the harness's own shared stream with COMBINED reading the AS and DSM beside it, against
+the same stream with COMBINED learning them again.
 Acting is measured with each strategy's (and the oracle's) own ``act`` (one arm, one
 call per step) and with its batch policy over many snapshots (arm-steps per second),
 the scalar rate being the baseline. The protocol rows run one seed of the default protocol (the
@@ -49,6 +51,33 @@ def _babble(arm, config, steps, learners, seed=0):
     return steps / (time.perf_counter() - start)
 
 
+def build_learner(s, arm, config):
+    """Return strategy ``s``'s fresh model; one that draws (COMBINED's RL) gets a generator."""
+    return s.build(arm.space, s.config_of(config),
+                   np.random.default_rng(0) if s.generator else None)
+
+
+def stream_rates(steps):
+    """
+    Return the harness's shared stream's steps per second: ``(shared, again)``.
+
+    ``shared``: COMBINED reading the stream's AS and DSM (``CombinedStrategy.share``);
+    ``again``: the same stream with COMBINED learning them again, the baseline.
+    """
+    config = katana.make_config({'steps': steps, 'tool.at_step': steps, 'eval.every': steps})
+    names = katana._streams(config)['shared']
+    rates = {}
+    for label, share in (('again', lambda learners: None), ('shared', katana._share_parts)):
+        real, katana._share_parts = katana._share_parts, share
+        try:
+            start = time.perf_counter()
+            katana._babble_stream(config, 0, 'shared', names)
+            rates[label] = steps / (time.perf_counter() - start)
+        finally:
+            katana._share_parts = real
+    return names, rates['shared'], rates['again']
+
+
 def run(quick=False):
     config = katana.make_config()
     arm = KatanaArm()
@@ -56,17 +85,21 @@ def run(quick=False):
     rows = []
     bare = _babble(arm, config, 2000, [])
     learning = [s for s in STRATEGIES if s.learns]
-    learned = {s.name: s.build(arm.space, s.config_of(config)) for s in learning}
+    learned = {s.name: build_learner(s, arm, config) for s in learning}
     both = _babble(arm, config, steps, list(learned.values()))
     rows.append({'benchmark': f"katana learn ({' + '.join(learned)}, babbling)",
                  'case': f'{steps} steps, '
                  f"{' + '.join(str(m.n_neurons) for m in learned.values())} neurons",
                  'value': both, 'unit': 'steps/s', 'baseline': bare, 'target': None})
     for s in learning:
-        fresh = s.build(arm.space, s.config_of(config))
+        fresh = build_learner(s, arm, config)
         rate = _babble(arm, config, min(steps, 3000), [fresh])
         rows.append({'benchmark': f'katana learn {s.name}', 'case': '3000 babbling steps',
                      'value': rate, 'unit': 'steps/s', 'baseline': bare, 'target': None})
+    names, shared, again = stream_rates(steps)
+    rows.append({'benchmark': f"katana babbling stream ({' + '.join(names)})",
+                 'case': f'{steps} steps, COMBINED reading AS and DSM vs learning them again',
+                 'value': shared, 'unit': 'steps/s', 'baseline': again, 'target': None})
     task = make_continuous_task(arm, np.random.default_rng(1), n_iterations=1000, n_stops=24)
     snapshots = 20
     oracle = Oracle(arm)

@@ -14,8 +14,10 @@
 
 """The benchmarks' own set-ups still build what they measure (no timing here)."""
 
-from benchmarks import bench_latency
+from benchmarks import bench_katana, bench_latency
 from katana_sm.core.katana import KatanaArm
+from katana_sm.core.strategies import STRATEGIES
+from katana_sm.experiments import katana
 import numpy as np
 
 
@@ -26,3 +28,13 @@ def test_the_latency_benchmarks_model_loads_and_reaches_along_its_walk():
     theta = walk[0]
     command = model.act(theta, arm.forward(theta), arm.forward(walk[40]))
     assert np.any(command != 0.0)
+
+
+def test_the_katana_benchmark_builds_every_learner_and_times_both_streams():
+    config, arm = katana.make_config(), KatanaArm()
+    learners = [bench_katana.build_learner(s, arm, config) for s in STRATEGIES if s.learns]
+    assert bench_katana._babble(arm, config, 30, learners) > 0
+    assert all(model.n_neurons > 0 for model in learners)
+    names, shared, again = bench_katana.stream_rates(30)
+    assert {'AS', 'DSM', 'COMBINED'} <= set(names) and shared > 0 and again > 0
+    assert katana._share_parts is not None and katana._share_parts.__name__ == '_share_parts'
