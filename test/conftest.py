@@ -58,17 +58,23 @@ _PROCESS_TESTS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), 
 #: The files that run a whole graph (a dozen node processes for half a minute, a core's
 #: worth of CPU): ``make test`` runs the tests of processes and DDS on two workers, and
 #: these all on one of them (their ``xdist_group``), one after the other, so that no graph
-#: ever shares the machine with another. Under a second graph, the real-time graph's
-#: timed numbers left their bounds (docs/testing.md).
+#: ever shares the machine with another.
 _GRAPH_FILES = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), *name.split('/'))
-                     for name in ('integration/test_graph_realtime.py',
-                                  'integration/test_graph_learning.py',
+                     for name in ('integration/test_graph_learning.py',
                                   'integration/test_graph_best.py',
                                   'integration/test_bag_graph.py',
                                   'nodes/test_hardware_graph.py',
                                   'nodes/test_paper_graph_stack.py',
                                   'nodes/test_tracker_node.py',
                                   'test_loopback_only.py'))
+
+
+#: The real-time graph, whose step-0 numbers left their bounds twice with a test at the
+#: normal priority beside it (RL 796 mm beside another graph, 729 mm beside the other
+#: worker's tests; at most 627 allowed): marked ``alone``, ``make test`` runs it after the
+#: two workers, in one process, with only the niced run beside it (docs/testing.md).
+_ALONE_FILES = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), *name.split('/'))
+                     for name in ('integration/test_graph_realtime.py',))
 
 
 def _xdist_group(item):
@@ -88,6 +94,8 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.rclpy)
         if str(item.path).startswith(_PROCESS_TESTS):
             item.add_marker(pytest.mark.realtime)
+        if str(item.path).startswith(_ALONE_FILES):
+            item.add_marker(pytest.mark.alone)
         item.add_marker(pytest.mark.xdist_group(_xdist_group(item)))
     if RCLPY_MISSING is None:
         return
