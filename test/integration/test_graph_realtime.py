@@ -41,57 +41,45 @@ neurons, 92.3 mm; COMBINED 99 and 173, 51.3 and 46.6 mm; the bounds are relative
   holds an arm's process back for longer than twice the tolerance around a stop
   (measured here with six such graphs at once: 27-38 gaps of 80-334 ms in each arm's
   stream per run). Since the recorder interpolates across a gap of up to 0.5 s, a
-  stop goes missing only in a longer one, which the recorder's warning measures.
+  stop goes missing only in a longer one, which the recorder's warning measures;
+- COMBINED (added later: until then its controller was left in lock-step by this
+  file, against an arm in real time, and learned 211 and 378 neurons, reaching at
+  445.8 and 142.0 mm): 98-102 and 168-179 neurons, 36.6-58.2 mm, in 3 runs here.
 
 So the test asks for every row with all its stops (two missing at most over the run),
 step 0 (nothing learned) within 5 % of the harness, AS within 20 % (neurons) and
 35 % (error), DSM within -30 %/+60 % (neurons), below a third of its step-0 error and
-at most 4x the harness's (error), and RL within the harness's range over 20 seeds,
-widened by half. Each bound fails for a run that measures nothing, learns nothing or
-learns out of step badly; none is a speed target.
+at most 4x the harness's (error), COMBINED as DSM (neurons, and at most 4x the
+harness's error), and RL within the harness's range over 20 seeds, widened by half.
+Each bound fails for a run that measures nothing, learns nothing or learns out of step
+badly; none is a speed target.
 """
 
 import signal
 
 from katana_sm.core.protocol import build_tasks
-from katana_sm.core.strategies import names
+from katana_sm.core.strategies import names, STRATEGIES
 from katana_sm.experiments import katana
 from katana_sm.experiments.katana import make_config, run_seed
 import numpy as np
 import pytest
 from test_graph_learning import EVALUATIONS, run_paper_graph, SHORT, SHORT_YAML, task_yaml
+import yaml
 
 # Child processes are involved: fail rather than hang if one never answers. (Its bounds
 # are timed: as every test of this folder, it is marked realtime by test/conftest.py.)
 pytestmark = pytest.mark.timeout(600)
 
 RATE_HZ = 50.0
-REALTIME_YAML = f"""
-/*/arm_sim:
-  ros__parameters:
-    mode: realtime
-    rate_hz: {RATE_HZ}
-/as/as_controller:
-  ros__parameters:
-    mode: realtime
-    controller: {{rate_hz: {RATE_HZ}}}
-/dsm/dsm_controller:
-  ros__parameters:
-    mode: realtime
-    controller: {{rate_hz: {RATE_HZ}}}
-/rl/rl_controller:
-  ros__parameters:
-    mode: realtime
-    controller: {{rate_hz: {RATE_HZ}}}
-/babbling:
-  ros__parameters:
-    mode: realtime
-    rate_hz: {RATE_HZ}
-/reaching_task:
-  ros__parameters:
-    mode: realtime
-    rate_hz: {RATE_HZ}
-"""
+#: Every node on its own timer at :data:`RATE_HZ`: each strategy's controller by name
+#: (config/controllers.yaml puts every controller of the paper's graph in lock-step), the
+#: arms, the babbling and the task.
+REALTIME_YAML = yaml.safe_dump({
+    '/*/arm_sim': {'ros__parameters': {'mode': 'realtime', 'rate_hz': RATE_HZ}},
+    **{f'{s.namespace}/{s.executable}': {'ros__parameters': {
+        'mode': 'realtime', 'controller': {'rate_hz': RATE_HZ}}} for s in STRATEGIES},
+    **{name: {'ros__parameters': {'mode': 'realtime', 'rate_hz': RATE_HZ}}
+       for name in ('/babbling', '/reaching_task')}})
 
 
 @pytest.fixture(scope='module')
@@ -157,6 +145,9 @@ def test_real_time_learns_as_the_lock_step_harness_does_within_stated_bounds(
         assert 0.7 * neurons <= int(rows[(step, 'DSM')]['neurons']) <= 1.6 * neurons
         dsm = float(rows[(step, 'DSM')]['mean_m'])
         assert dsm < float(rows[(0, 'DSM')]['mean_m']) / 3 and dsm <= 4 * error, dsm
+        neurons, error = harness[(step, 'COMBINED')]
+        assert 0.7 * neurons <= int(rows[(step, 'COMBINED')]['neurons']) <= 1.6 * neurons
+        assert float(rows[(step, 'COMBINED')]['mean_m']) <= 4 * error
 
 
 def harness_rl_errors(seed):
