@@ -30,10 +30,10 @@ demo: $(STAMP)
 	$(PY) -m katana_sm.cli demo --out $(OUT) --seed $(SEED)
 
 # Two runs at once: the tests of processes and DDS (marked realtime: their bounds are timed)
-# at the normal priority, first those marked alone in one process, then the others on the
-# workers, every whole graph on one of them (test/conftest.py); and beside them all, on the
-# workers at the lowest priority (nice 19: they take what CPU the first leave), the rest,
-# whose report follows. make fails if any fails. docs/testing.md.
+# on the workers at the normal priority, every whole graph on one of them (test/conftest.py),
+# then those marked alone in one process; and beside them all, on the workers at the lowest
+# priority (nice 19: they take what CPU the first leave), the rest, whose report follows.
+# make fails if any fails. docs/testing.md.
 test: $(STAMP)
 	@# Byte-compiled once for the few hundred node processes the tests start (where
 	@# PYTHONDONTWRITEBYTECODE is set, each would compile what it imports again).
@@ -43,11 +43,11 @@ test: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 nice -n 19 $(PY) -m pytest -q -p no:cacheprovider \
 	    -n $(TEST_WORKERS) --dist loadfile -m 'not realtime' test > $$log 2>&1 & rest=$$!; \
 	trap 'kill $$rest 2>/dev/null; rm -f $$log; exit 130' INT TERM; \
-	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -p no:cacheprovider -m alone test; alone=$$?; \
 	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -p no:cacheprovider \
 	    -n $(TEST_WORKERS) --dist loadgroup -m 'realtime and not alone' test; timed=$$?; \
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -p no:cacheprovider -m alone test; alone=$$?; \
 	wait $$rest; code=$$?; cat $$log; rm -f $$log; \
-	[ $$alone -eq 0 ] || exit $$alone; [ $$timed -eq 0 ] || exit $$timed; exit $$code
+	[ $$timed -eq 0 ] || exit $$timed; [ $$alone -eq 0 ] || exit $$alone; exit $$code
 
 bench: $(STAMP)
 	$(PY) -m benchmarks.run
