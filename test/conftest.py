@@ -88,6 +88,8 @@ def _xdist_group(item):
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
+    # Stable: each file's tests keep their order. The graph files first, so that their
+    # group (scheduled where its first test is) starts at once on a worker of its own.
     items.sort(key=lambda item: (_slow_first(item), not str(item.path).startswith(_GRAPH_FILES)))
     for item in items:
         if str(item.path).startswith(_GRAPH_DIRS):
