@@ -37,11 +37,9 @@ import time
 
 from katana_sm.core.config import as_dict, ConfigError
 from katana_sm.core.metrics import mean_spread
-from katana_sm.core.protocol import build_tasks
 from katana_sm.experiments import katana
 from katana_sm.experiments.katana_results import stats_of
 from katana_sm.profiles import harness_overrides
-import numpy as np
 
 #: The best profile's means, each a group of its parameters (dotted names).
 #: A mean of DSM's or AS's is COMBINED's parts' too (``combined.dsm.select``), so that
@@ -134,11 +132,7 @@ def final_errors(config, seed_index=0, tasks=TASKS):
     :return: ``{'seed', 'neurons': {model: n}, 'errors': {task: {model: errors (m)}}}``.
     """
     seed = config.seed + seed_index
-    rng_task, rng_static = (np.random.default_rng(s)
-                            for s in katana._seed_sequences(seed)[1:])
-    arm = config.arm.body(config.tool.length)
-    built = build_tasks(config, arm, arm.with_tool(config.tool.length), rng_task,
-                        rng_static, seed)
+    arm, _, built = katana.seed_tasks(config, seed)
     parts = [katana._babble_stream(config, seed, key, names)['snapshots'][False]
              for key, names in katana._streams(config).items()]
     final = katana._join(parts)[-1:]

@@ -301,6 +301,19 @@ def _seed_sequences(seed):
     return np.random.SeedSequence(seed).spawn(3)
 
 
+def seed_tasks(config, seed):
+    """
+    Return a run's arm, the arm with the tool and the reaching tasks of seed ``seed``.
+
+    The tasks draw from the seed's own generators (:func:`_seed_sequences`), so they are
+    the same whatever else the run computes.
+    """
+    rng_task, rng_static = (np.random.default_rng(s) for s in _seed_sequences(seed)[1:])
+    arm = config.arm.body(config.tool.length)
+    tool_arm = arm.with_tool(config.tool.length)
+    return arm, tool_arm, build_tasks(config, arm, tool_arm, rng_task, rng_static, seed)
+
+
 def _streams(config):
     """
     Return the babbling streams of a run: ``{key: learners it feeds}``.
@@ -440,10 +453,7 @@ def run_seed(config, seed_index=0, progress=None, pool=None):
     started = time.perf_counter()
     tick = _Ticker(progress)
     seed = config.seed + seed_index
-    rng_task, rng_static = (np.random.default_rng(s) for s in _seed_sequences(seed)[1:])
-    arm = config.arm.body(config.tool.length)
-    tool_arm = arm.with_tool(config.tool.length)
-    tasks = build_tasks(config, arm, tool_arm, rng_task, rng_static, seed)
+    arm, tool_arm, tasks = seed_tasks(config, seed)
     feeds = _streams(config)
     # The costliest learner's stream runs here (and reports progress); the others run in
     # the pool if there is one, else here after it.

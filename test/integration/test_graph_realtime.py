@@ -57,7 +57,6 @@ badly; none is a speed target.
 
 import signal
 
-from katana_sm.core.protocol import build_tasks
 from katana_sm.core.strategies import names, STRATEGIES
 from katana_sm.experiments import katana
 from katana_sm.experiments.katana import make_config, run_seed
@@ -159,9 +158,7 @@ def harness_rl_errors(seed):
     seed's time; the test checks seed 0 against the whole run).
     """
     config = harness_config(seed)
-    arm = config.arm.body(config.tool.length)
-    generators = (np.random.default_rng(s) for s in katana._seed_sequences(seed)[1:])
-    tasks = build_tasks(config, arm, arm.with_tool(config.tool.length), *generators, seed)
+    arm, _, tasks = katana.seed_tasks(config, seed)
     errors = katana._evaluate_model(config, arm, tasks['sequences'], 'RL', None,
                                     [(step, False) for step in EVALUATIONS], seed)
     return [float(np.mean(row)) for row in errors]
