@@ -176,20 +176,19 @@ def figure_paths(plan, out_dir):
 
 def write_figures(plan, rows, out_dir):
     """Write one front per model with neurons, and all of them together; return paths."""
-    paths = []
     models = plan.experiment.fronts
-    for model in models:
+    *alone, together = figure_paths(plan, out_dir)
+    paths = []
+    for model, path in zip(models, alone):
         fig, ax = figure(figsize=(7, 4.5))
         _draw_front(ax, plan, rows, model)
         _draw_reference(ax, plan, rows)
-        paths.append(_finish_front(fig, ax, plan, rows, (model,),
-                                   os.path.join(out_dir, f'front_{model}.png')))
+        paths.append(_finish_front(fig, ax, plan, rows, (model,), path))
     fig, ax = figure(figsize=(7, 4.5))
     for model in models:
         _draw_front(ax, plan, rows, model)
     _draw_reference(ax, plan, rows)
-    path = os.path.join(out_dir, 'fronts.png')
-    paths.append(_finish_front(fig, ax, plan, rows, models, path))
+    paths.append(_finish_front(fig, ax, plan, rows, models, together))
     return paths
 
 
