@@ -291,7 +291,7 @@ class CombinedStrategy(Model):
         :raises ValueError: for another group, class or configuration, or a model that
             has learned already.
         """
-        if group not in ('as', 'dsm'):
+        if group not in self.shareable:
             raise ValueError(f'only the learning parts (as, dsm) can be shared, not {group!r}')
         part = self.parts[group]
         if type(model) is not type(part) or model.config != part.config:
