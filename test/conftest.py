@@ -30,7 +30,8 @@ import numpy as np
 import pytest
 
 RCLPY_MISSING = rclpy_missing()
-_GRAPH_DIRS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), name) + os.sep
+_HERE = os.path.dirname(os.path.abspath(__file__))  # test/
+_GRAPH_DIRS = tuple(os.path.join(_HERE, name) + os.sep
                     for name in ('nodes', 'integration'))
 
 
@@ -42,7 +43,7 @@ _SLOW_FIRST = ('integration', 'nodes', 'test_loopback_only.py', 'experiments',
 
 
 def _slow_first(item):
-    top = os.path.relpath(str(item.path), os.path.dirname(os.path.abspath(__file__)))
+    top = os.path.relpath(str(item.path), _HERE)
     top = top.split(os.sep)[0]
     return _SLOW_FIRST.index(top) if top in _SLOW_FIRST else len(_SLOW_FIRST)
 
@@ -50,7 +51,7 @@ def _slow_first(item):
 #: The tests that start node processes or speak DDS: their deadlines and bounds are timed
 #: in real time, so ``make test`` runs them (marked ``realtime``) in one process at the
 #: normal priority, with the others niced beside them.
-_PROCESS_TESTS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), name)
+_PROCESS_TESTS = tuple(os.path.join(_HERE, name)
                        for name in ('nodes' + os.sep, 'integration' + os.sep, 'ros' + os.sep,
                                     'sim' + os.sep, 'vision' + os.sep, 'test_loopback_only.py'))
 
@@ -59,7 +60,7 @@ _PROCESS_TESTS = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), 
 #: worth of CPU): ``make test`` runs the tests of processes and DDS on two workers, and
 #: these all on one of them (their ``xdist_group``), one after the other, so that no graph
 #: ever shares the machine with another.
-_GRAPH_FILES = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), *name.split('/'))
+_GRAPH_FILES = tuple(os.path.join(_HERE, *name.split('/'))
                      for name in ('integration/test_graph_learning.py',
                                   'integration/test_graph_best.py',
                                   'integration/test_bag_graph.py',
@@ -73,7 +74,7 @@ _GRAPH_FILES = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), *n
 #: normal priority beside it (RL 796 mm beside another graph, 729 mm beside the other
 #: worker's tests; at most 627 allowed): marked ``alone``, ``make test`` runs it after the
 #: two workers, in one process, with only the niced run beside it (docs/testing.md).
-_ALONE_FILES = tuple(os.path.join(os.path.dirname(os.path.abspath(__file__)), *name.split('/'))
+_ALONE_FILES = tuple(os.path.join(_HERE, *name.split('/'))
                      for name in ('integration/test_graph_realtime.py',))
 
 
@@ -83,7 +84,7 @@ def _xdist_group(item):
     path = str(item.path)
     if path.startswith(_GRAPH_FILES):
         return 'graphs'
-    return os.path.relpath(path, os.path.dirname(os.path.abspath(__file__)))
+    return os.path.relpath(path, _HERE)
 
 
 @pytest.hookimpl(tryfirst=True)
