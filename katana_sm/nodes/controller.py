@@ -244,8 +244,10 @@ class ControllerNode(Node):
                              self.strategy.colour)
         self._view_fresh = False
         self._learned_shown = None
+        # Transient local, as the task's events and the arm's hands: a bag recorder that
+        # this controller matches late still gets the stops' markers sent before.
         self.markers_pub = self.create_publisher('visualization_msgs/msg/MarkerArray',
-                                                 'markers', depth=100)
+                                                 'markers', depth=100, latched=True)
         self.learned_pub = None
         if self.strategy.learned_points is not None:
             self.learned_pub = self.create_publisher('visualization_msgs/msg/MarkerArray',

@@ -174,6 +174,8 @@ def test_the_metadata_has_jazzys_version_qos_profiles_and_type_hashes(mcap_run):
     assert events['offered_qos_profiles'] == [jazzy_profile('transient_local')]
     hand = topics['/dsm/hand_position']['topic_metadata']
     assert hand['offered_qos_profiles'] == [jazzy_profile('transient_local')]
+    markers = topics['/dsm/markers']['topic_metadata']
+    assert markers['offered_qos_profiles'] == [jazzy_profile('transient_local')]
     for entry in topics.values():
         meta = entry['topic_metadata']
         assert meta['serialization_format'] == 'cdr'
