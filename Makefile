@@ -10,6 +10,9 @@ SEED ?= 0
 # make test's pytest-xdist workers for the tests without processes or DDS: one per core
 # (TEST_WORKERS=0: one process). docs/testing.md.
 TEST_WORKERS ?= $(shell nproc 2>/dev/null || echo 2)
+# What make venv installs, and with what: uv (default) or pip.
+EXTRAS := -e '.[test,sim,sweep,ros]'
+INSTALLER ?= uv
 
 .PHONY: demo test bench lint clean venv
 
@@ -17,8 +20,15 @@ venv: $(STAMP)
 
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,sim,sweep,ros]'
+	@# uv installs the releases pip would pick, in parallel and with the bytecode compiled
+	@# (25 s here against pip's 70 s, docs/testing.md); pip where uv cannot be had or
+	@# cannot reach the index (uv reads no pip.conf), or with INSTALLER=pip.
+	@if [ '$(INSTALLER)' = uv ] && $(PY) -m pip install --quiet uv && \
+	    $(VENV)/bin/uv pip install --python $(PY) --quiet --compile-bytecode $(EXTRAS); \
+	then :; else \
+	    [ '$(INSTALLER)' = pip ] || echo 'make: uv failed (above); installing with pip'; \
+	    $(PY) -m pip install --quiet --upgrade pip && $(PY) -m pip install --quiet $(EXTRAS); \
+	fi
 	@$(PY) -c 'import rclpy' 2>/dev/null || echo 'make: the ROS 2 Jazzy wheels (rclpy, \
 	common_interfaces, rmw_fastrtps_cpp) exist only for CPython 3.10-3.13 on Linux x86_64: \
 	left out here. The node graph (make demo, katana-sm launch and record, the tests marked \
