@@ -224,7 +224,7 @@ def build_parser():
     lau.add_argument('arguments', nargs='*', metavar='NAME:=VALUE',
                      help="the graph's launch arguments, as ros2 launch takes them "
                           '(hardware: model:=rl interface:=velocity ...; the others: '
-                          'params_file:=FILE)')
+                          'params_file:=FILE mode:=realtime rate_hz:=50 ...)')
     lau.add_argument('--params', action='append', default=[], metavar='FILE',
                      help="ROS 2 parameter file applied after the graph's own")
     lau.add_argument('--profile', default=None, metavar='NAME',

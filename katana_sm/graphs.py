@@ -26,9 +26,10 @@ remappings start either way.
 - ``paper``: the paper's set-up, one arm per strategy
   (:data:`katana_sm.core.strategies.STRATEGIES`: ``/as``, ``/dsm``, ``/rl``), each a
   simulated arm and its controller, one ``babbling``, one ``reaching_task`` and one
-  ``metrics_recorder``, in lock-step. Each controller's markers stand at its arm's
-  place in a row (``view.offset``, :func:`katana_sm.core.view.arm_offsets`,
-  ``view_spacing:=`` metres apart).
+  ``metrics_recorder``, in lock-step (``mode:=realtime [rate_hz:=R]``: every arm,
+  controller, the babbling and the task on timers instead). Each controller's markers
+  stand at its arm's place in a row (``view.offset``,
+  :func:`katana_sm.core.view.arm_offsets`, ``view_spacing:=`` metres apart).
 - ``demo``: the same graph with ``config/demo.yaml``'s shortened protocol on top.
 - ``vision``: the paper's graph with pybullet arms, a camera and a tracker per arm,
   whose camera topics are moved into its namespace (``/dsm/camera/image_raw`` ...);
@@ -176,6 +177,53 @@ WAIT_FOR = LaunchArgument('wait_for_nodes', '',
                           "katana-sm record's katana_sm_recorder)")
 
 
+#: The lock-step graphs' timing (``mode:=``, ``rate_hz:=``): lock-step as their files say,
+#: or every node in real time on its own timer. Given as each node's last word (``-p``), so
+#: no controller can be left in lock-step by a params file that names them one by one.
+MODE = LaunchArgument('mode', 'lockstep', 'lockstep (every arm one 10 ms period per '
+                      "command, as fast as messages go round: the harness's numbers) or "
+                      'realtime (every node on its own timer at rate_hz)',
+                      ('lockstep', 'realtime'))
+#: The real-time rate when ``rate_hz:=`` is not given: the paper's 10 ms period.
+REALTIME_HZ = 100.0
+RATE = LaunchArgument('rate_hz', '', "with mode:=realtime, every node's rate in Hz "
+                      f"('': {REALTIME_HZ:g}, the paper's 10 ms period)")
+
+
+def realtime_hz(values):
+    """
+    Return the rate of ``mode:=realtime`` (Hz), or None for lock-step.
+
+    :raises ConfigError: naming ``rate_hz`` for a rate that is no positive number, or one
+        given in lock-step, where the arms' period is the protocol's.
+    """
+    text = values[RATE.name].strip()
+    if values[MODE.name] == 'lockstep':
+        if text:
+            raise ConfigError(RATE.name, 'sets the real-time rate: give it with '
+                                         f'mode:=realtime (got rate_hz:={text} in lock-step)')
+        return None
+    try:
+        rate = float(text) if text else REALTIME_HZ
+    except ValueError:
+        raise ConfigError(RATE.name, f'expected a rate in Hz, got {text!r}') from None
+    if not 0.0 < rate <= 10_000.0:
+        raise ConfigError(RATE.name, f'must be in (0, 10000] Hz, got {rate:g}')
+    return rate
+
+
+def _in_real_time(spec, rate_hz):
+    # The parameters that put one node of a lock-step graph on a timer at rate_hz.
+    if spec.module.startswith('katana_sm.nodes.controller:'):
+        timing = (('mode', 'realtime'), ('controller.rate_hz', rate_hz))
+    elif spec.module in ('katana_sm.nodes.arm_sim', 'katana_sm.nodes.babbling',
+                         'katana_sm.nodes.reaching_task'):
+        timing = (('mode', 'realtime'), ('rate_hz', rate_hz))
+    else:
+        return spec  # the recorder and the trackers follow the streams they read
+    return dataclasses.replace(spec, parameters=spec.parameters + timing)
+
+
 def _waited(values):
     # The nodes of the wait_for_nodes argument.
     return tuple(n.strip() for n in values[WAIT_FOR.name].split(',') if n.strip())
@@ -191,7 +239,7 @@ def _seeded(seed):
 
 
 def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPACING_M,
-                wait_for=()):
+                wait_for=(), rate_hz=None):
     """
     Return the node specs of the paper's graph.
 
@@ -200,6 +248,8 @@ def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPAC
     :param seed: seed of babbling, reaching task and the controllers (default: the files').
     :param view_spacing: distance between neighbouring arms in the viewers (m).
     :param wait_for: more nodes the reaching task waits for, besides the recorder.
+    :param rate_hz: None: the files' timing (lock-step); a rate: every arm, controller,
+        the babbling and the task in real time at it (``mode:=realtime``).
     """
     files = (config_file('paper'),) + tuple(params_files)
     # A controller's node name is its strategy's executable, so the controllers cannot
@@ -224,6 +274,8 @@ def paper_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPAC
     recorder = (('durable_hands', True),) + ((('csv_path', csv_path),) if csv_path else ())
     specs.append(NodeSpec('katana_sm.nodes.metrics_recorder', params_files=files,
                           parameters=recorder))
+    if rate_hz is not None:
+        specs = [_in_real_time(spec, float(rate_hz)) for spec in specs]
     return specs
 
 
@@ -237,7 +289,7 @@ def camera_remaps(namespace):
 
 
 def vision_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPACING_M,
-                 wait_for=()):
+                 wait_for=(), rate_hz=None):
     """
     Return the node specs of the vision graph.
 
@@ -246,15 +298,19 @@ def vision_graph(params_files=(), csv_path=None, seed=None, view_spacing=ARM_SPA
     :param seed: seed of babbling, reaching task and the controllers.
     :param view_spacing: distance between neighbouring arms in the viewers (m).
     :param wait_for: more nodes the reaching task waits for, besides the recorder.
+    :param rate_hz: as :func:`paper_graph`'s; in real time each camera films at that rate
+        too (a pybullet arm renders at most once a period).
     """
     files = (config_file('vision'),) + tuple(params_files)
     specs = []
     arms = [s.namespace for s in STRATEGIES]
     truth = tuple((ns + '/hand_position', ns + '/true_hand_position') for ns in arms)
-    for spec in paper_graph(files, csv_path, seed, view_spacing, wait_for):
+    camera = (('camera_rate_hz', float(rate_hz)),) if rate_hz is not None else ()
+    for spec in paper_graph(files, csv_path, seed, view_spacing, wait_for, rate_hz):
         if spec.module == 'katana_sm.nodes.arm_sim':
             spec = dataclasses.replace(spec, remaps=spec.remaps + camera_remaps(spec.namespace)
-                                       + (('hand_position', 'true_hand_position'),))
+                                       + (('hand_position', 'true_hand_position'),),
+                                       parameters=spec.parameters + camera)
         elif spec.module == 'katana_sm.nodes.metrics_recorder':
             spec = dataclasses.replace(spec, remaps=spec.remaps + truth)
         specs.append(spec)
@@ -444,20 +500,21 @@ def hardware_protocol(protocol='paper', params_files=()):
 #: Every graph, by name.
 GRAPHS = {g.name: g for g in (
     Graph('paper', "the paper's set-up: an arm per strategy, babbling, the reaching task "
-                   'and the recorder, in lock-step', (PARAMS_FILE, VIEW_SPACING, WAIT_FOR),
+                   'and the recorder, in lock-step or real time',
+          (PARAMS_FILE, VIEW_SPACING, WAIT_FOR, MODE, RATE),
           lambda values, files, csv_path, seed: paper_graph(
               _with_params_file(values, files), csv_path, seed, values['view_spacing'],
-              _waited(values))),
+              _waited(values), realtime_hz(values))),
     Graph('demo', "the paper's graph on config/demo.yaml's shortened protocol",
-          (PARAMS_FILE, VIEW_SPACING, WAIT_FOR),
+          (PARAMS_FILE, VIEW_SPACING, WAIT_FOR, MODE, RATE),
           lambda values, files, csv_path, seed: paper_graph(
               (config_file('demo'),) + _with_params_file(values, files), csv_path, seed,
-              values['view_spacing'], _waited(values))),
+              values['view_spacing'], _waited(values), realtime_hz(values))),
     Graph('vision', "the paper's graph with pybullet arms, a camera and a tracker per arm",
-          (PARAMS_FILE, VIEW_SPACING, WAIT_FOR),
+          (PARAMS_FILE, VIEW_SPACING, WAIT_FOR, MODE, RATE),
           lambda values, files, csv_path, seed: vision_graph(
               _with_params_file(values, files), csv_path, seed, values['view_spacing'],
-              _waited(values))),
+              _waited(values), realtime_hz(values))),
     Graph('hardware', "the paper's experiment on one real arm's ros2_control stack, in real "
                       'time: a controller, babbling, the reaching task and the recorder',
           HARDWARE_ARGUMENTS, hardware_graph),

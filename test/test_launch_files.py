@@ -149,6 +149,44 @@ def test_a_params_file_argument_reaches_every_node_of_the_paper_graph_both_ways(
     assert graphs.graph('paper', params_files=(extra,)) == specs
 
 
+@pytest.mark.parametrize('name', ['paper', 'demo', 'vision'])
+def test_mode_realtime_puts_every_arm_controller_babbling_and_task_on_a_timer_both_ways(
+        launch, name):
+    timed = {'arm_sim': 'rate_hz', 'babbling': 'rate_hz', 'reaching_task': 'rate_hz',
+             **{s.executable: 'controller.rate_hz' for s in STRATEGIES}}
+    specs = graphs.graph(name, arguments={'mode': 'realtime', 'rate_hz': '50'})
+    lockstep = graphs.graph(name)
+    assert len(specs) == len(lockstep)
+    for spec, before in zip(specs, lockstep):
+        given = dict(spec.parameters)
+        if spec.executable in timed:
+            # The last word, after every params file: no file can leave one in lock-step.
+            assert given['mode'] == 'realtime' and given[timed[spec.executable]] == 50.0
+        else:
+            assert 'mode' not in given, spec  # the recorder, the trackers
+        if name == 'vision' and spec.executable == 'arm_sim':
+            assert given['camera_rate_hz'] == 50.0  # pybullet films at most once a period
+    assert sorted(s.executable for s in specs if s.executable in timed) == sorted(
+        ['arm_sim'] * len(STRATEGIES) + [s.executable for s in STRATEGIES]
+        + ['babbling', 'reaching_task'])
+    _, nodes = launch(f'{name}.launch.py', mode='realtime', rate_hz='50')
+    assert [started(n) for n in nodes] == [as_started(s) for s in specs]
+    # Lock-step (the default) adds nothing: the files' timing, as before the argument.
+    assert all('mode' not in dict(s.parameters) for s in lockstep)
+    assert {dict(s.parameters).get('rate_hz') for s in graphs.graph(
+        name, arguments={'mode': 'realtime'}) if s.executable == 'babbling'} == {100.0}
+
+
+def test_a_rate_without_real_time_or_a_bad_rate_is_refused_naming_rate_hz():
+    with pytest.raises(ConfigError, match="'rate_hz'.*mode:=realtime"):
+        graphs.graph('paper', arguments={'rate_hz': '50'})
+    for bad in ('fast', '0', '-5'):
+        with pytest.raises(ConfigError, match="'rate_hz'"):
+            graphs.graph('paper', arguments={'mode': 'realtime', 'rate_hz': bad})
+    with pytest.raises(ConfigError, match="'mode'.*lockstep, realtime"):
+        graphs.graph('demo', arguments={'mode': 'real time'})
+
+
 def by_executable(nodes):
     return {n.executable: n for n in nodes}
 

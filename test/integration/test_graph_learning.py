@@ -20,7 +20,7 @@ import time
 
 from katana_sm.core.strategies import names
 from katana_sm.experiments.katana import make_config, run_seed
-from katana_sm.graphs import paper_graph
+from katana_sm.graphs import graph
 from nodes_support import NodeProcess
 import numpy as np
 import pytest
@@ -60,9 +60,13 @@ LOCKSTEP_YAML = task_yaml(LOCKSTEP)
 LOCKSTEP_EVALUATIONS = (0, 150, 300)
 
 
-def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None, arms=None):
+def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None, arms=None,
+                    arguments=None):
     """
     Run the paper's graph with ``params`` files (``{name: YAML}``) to the task's end.
+
+    :param arguments: the graph's launch arguments (``{'mode': 'realtime'}``), as
+        ``katana-sm launch paper`` takes them.
 
     :param env_of: ``env_of(spec)`` gives a node's extra environment (default: none).
     :param meddle: ``meddle(nodes, done)`` runs in a thread while the task runs, until
@@ -81,7 +85,7 @@ def run_paper_graph(tmp, params, timeout_s, env_of=None, meddle=None, arms=None)
     csv_path = tmp / 'metrics.csv'
     nodes = [NodeProcess(spec, tmp / f'{spec.label.replace("/", "_")}.log',
                          **(env_of(spec) if env_of else {}))
-             for spec in paper_graph(files, csv_path=str(csv_path))
+             for spec in graph('paper', files, csv_path=str(csv_path), arguments=arguments)
              if arms is None or spec.namespace is None or spec.namespace in arms]
     conductor = next(n for n in nodes if n.spec.module.endswith('reaching_task'))
     started = time.monotonic()

@@ -16,8 +16,9 @@
 The paper's graph, shortened, in real time: every stop measured, numbers like lock-step's.
 
 The protocol ``SHORT`` of ``test_graph_learning`` (600 babbling steps, evaluations at 0, 300
-and 600 of 240 iterations and 8 stops), every node on its own timer at 50 Hz, the
-recorder measuring each stop with the hand sample nearest its stamp (within 0.05 s).
+and 600 of 240 iterations and 8 stops), every node on its own timer at 50 Hz as the
+graph's launch arguments put it (``mode:=realtime rate_hz:=50``), the recorder
+measuring each stop with the hand sample nearest its stamp (within 0.05 s).
 
 Real time is not lock-step: a command may land a period late or be held a period
 longer, so the models learn from a slightly different stream than the harness's. The
@@ -43,8 +44,9 @@ neurons, 92.3 mm; COMBINED 99 and 173, 51.3 and 46.6 mm; the bounds are relative
   stream per run). Since the recorder interpolates across a gap of up to 0.5 s, a
   stop goes missing only in a longer one, which the recorder's warning measures;
 - COMBINED (added later: until then its controller was left in lock-step by this
-  file, against an arm in real time, and learned 211 and 378 neurons, reaching at
-  445.8 and 142.0 mm): 98-102 and 168-179 neurons, 36.6-58.2 mm, in 3 runs here.
+  file's params file, which named the controllers one by one, against an arm in real
+  time, and learned 211 and 378 neurons, reaching at 445.8 and 142.0 mm; the launch
+  argument now sets every node): 98-102 and 168-179 neurons, 36.6-58.2 mm, in 3 runs.
 
 So the test asks for every row with all its stops (two missing at most over the run),
 step 0 (nothing learned) within 5 % of the harness, AS within 20 % (neurons) and
@@ -57,35 +59,27 @@ badly; none is a speed target.
 
 import signal
 
-from katana_sm.core.strategies import names, STRATEGIES
+from katana_sm.core.strategies import names
 from katana_sm.experiments import katana
 from katana_sm.experiments.katana import make_config, run_seed
 import numpy as np
 import pytest
 from test_graph_learning import EVALUATIONS, run_paper_graph, SHORT, SHORT_YAML, task_yaml
-import yaml
 
 # Child processes are involved: fail rather than hang if one never answers. (Its bounds
 # are timed: as every test of this folder, it is marked realtime by test/conftest.py.)
 pytestmark = pytest.mark.timeout(600)
 
 RATE_HZ = 50.0
-#: Every node on its own timer at :data:`RATE_HZ`: each strategy's controller by name
-#: (config/controllers.yaml puts every controller of the paper's graph in lock-step), the
-#: arms, the babbling and the task.
-REALTIME_YAML = yaml.safe_dump({
-    '/*/arm_sim': {'ros__parameters': {'mode': 'realtime', 'rate_hz': RATE_HZ}},
-    **{f'{s.namespace}/{s.executable}': {'ros__parameters': {
-        'mode': 'realtime', 'controller': {'rate_hz': RATE_HZ}}} for s in STRATEGIES},
-    **{name: {'ros__parameters': {'mode': 'realtime', 'rate_hz': RATE_HZ}}
-       for name in ('/babbling', '/reaching_task')}})
+#: Every arm, controller, the babbling and the task on its own timer at :data:`RATE_HZ`,
+#: as a user asks for it: ``katana-sm launch paper mode:=realtime rate_hz:=50``.
+REALTIME = {'mode': 'realtime', 'rate_hz': str(RATE_HZ)}
 
 
 @pytest.fixture(scope='module')
 def realtime_run(tmp_path_factory, loopback_node_domain):
     return run_paper_graph(tmp_path_factory.mktemp('graph_rt'),
-                           {'short.yaml': SHORT_YAML, 'realtime.yaml': REALTIME_YAML},
-                           timeout_s=300.0)
+                           {'short.yaml': SHORT_YAML}, timeout_s=300.0, arguments=REALTIME)
 
 
 def harness_config(seed=0):
@@ -219,9 +213,9 @@ def held_back_run(tmp_path_factory, loopback_node_domain):
     # Only the DSM arm runs: the other arms' rows are the other run's (and a third of the
     # processes is a third of the CPU).
     return run_paper_graph(tmp_path_factory.mktemp('graph_held'),
-                           {'realtime.yaml': REALTIME_YAML, 'held_back.yaml': HELD_BACK_YAML},
-                           timeout_s=300.0, meddle=hold_back('dsm/arm_sim', 0.2, (0.04, 0.1)),
-                           arms=['/dsm'])
+                           {'held_back.yaml': HELD_BACK_YAML}, timeout_s=300.0,
+                           meddle=hold_back('dsm/arm_sim', 0.2, (0.04, 0.1)), arms=['/dsm'],
+                           arguments=REALTIME)
 
 
 def test_a_stop_in_a_gap_of_a_held_back_arms_hand_stream_is_still_measured(held_back_run):
