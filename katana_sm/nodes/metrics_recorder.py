@@ -28,10 +28,14 @@ appends one row per model to ``csv_path`` and publishes the rows on ``metrics``
 (``diagnostic_msgs/DiagnosticArray``); at shutdown it writes what still waits. A
 stop left missing is logged with how far the arm's samples on either side were.
 
-``durable_hands: true`` (the simulated graphs') subscribes to the hands transient
-local, so that the samples an arm sent before it had discovered the recorder still
-come (``arm_sim`` keeps its last 1000); each hand's publisher must then be transient
-local too, or the two do not match: a tracker's, on a real arm, usually is not.
+It reads ``/experiment/events`` transient local, as the reaching task sends them (its
+last 1000), so that a recorder whose reader the task's writer matched late (a loaded
+machine) still gets the events sent before; an events publisher that is not transient
+local (not ours) does not match it. ``durable_hands: true`` (the simulated graphs')
+subscribes to the hands transient local, so that the samples an arm sent before it had
+discovered the recorder still come (``arm_sim`` keeps its last 1000); each hand's
+publisher must then be transient local too, or the two do not match: a tracker's, on
+a real arm, usually is not.
 """
 
 import csv
@@ -63,8 +67,9 @@ class MetricsRecorder(Node):
         self.feed = MetricsFeed(p['arms'], p['stop_tolerance_s'], p['stop_max_gap_s'])
         self.arms = self.feed.arms
         self.pub = self.create_publisher('diagnostic_msgs/msg/DiagnosticArray', 'metrics')
+        # The task's events are transient local: read so, a late match loses none.
         self.create_subscription('diagnostic_msgs/msg/DiagnosticArray', '/experiment/events',
-                                 self.on_event, depth=1000)
+                                 self.on_event, depth=1000, latched=True)
         for arm in self.arms:
             self.create_subscription('geometry_msgs/msg/PointStamped', arm + '/hand_position',
                                      lambda m, arm=arm: self.on_hand(arm, m), depth=1000,
