@@ -44,16 +44,18 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 ROLL_CALL = os.path.join(ROOT, 'test', 'ros', 'roll_call.py')
 PARTICIPANTS = 12
-#: Deadlines: the demo takes about 15 s here, a roll call 3 s (a participant gives up
+#: Deadlines: the demo takes about 10 s here, a roll call 3 s (a participant gives up
 #: listening at 60 s and prints what it heard).
 DEMO_DEADLINE_S = 240
 ROLL_DEADLINE_S = 90
+#: Every phase of the protocol once (babbling, reaching, the tool), each node and the
+#: bag recorder in it from start to end; what it learns is not what this test reads.
 SHORT_DEMO = """
 /reaching_task:
   ros__parameters:
-    steps: 200
-    eval: {every: 100, iterations: 100, stops: 4}
-    tool: {at_step: 100}
+    steps: 100
+    eval: {every: 50, iterations: 40, stops: 4}
+    tool: {at_step: 50}
 """
 
 pytestmark = [pytest.mark.rclpy, pytest.mark.timeout(600)]

@@ -15,8 +15,8 @@
 """
 The demo graph, shortened, recorded while it runs; the bag analysed; the live recorder matched.
 
-One run, a module fixture of under a minute, with the tool added at step 200
-(evaluations at 0, 200, 200 with the tool, 400), recorded at once into an MCAP bag (by
+One run, a module fixture of under half a minute, with the tool added at step 100
+(evaluations at 0, 100, 100 with the tool, 200), recorded at once into an MCAP bag (by
 ``record_graph``, as ``katana-sm launch --record`` does) and a SQLite one (by a second
 recorder beside it): each bag analyses to the live recorder's numbers on its own.
 """
@@ -38,6 +38,9 @@ import yaml
 pytestmark = [pytest.mark.rclpy, pytest.mark.timeout(180)]
 
 INFINITE = {'sec': 9223372036, 'nsec': 854775807}
+#: The tool's step, and the run's end (its evaluations: 0, TOOL, TOOL with the tool, END).
+TOOL, END = 100, 200
+EVALUATIONS = [(0, False), (TOOL, False), (TOOL, True), (END, True)]
 
 
 @pytest.fixture(scope='module', autouse=True)
@@ -50,7 +53,7 @@ def loopback_bag_domain():
 def demo_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('demo')
     short = tmp / 'short.yaml'
-    short.write_text(SHORT_YAML.format(tool=200))
+    short.write_text(SHORT_YAML.format(tool=TOOL, steps=END))
     csv_path = tmp / 'live.csv'
     specs = graph('demo', params_files=[str(short)], csv_path=str(csv_path))
     beside = bag.BagRecorder(tmp / 'sqlite' / 'bag', storage='sqlite3',
@@ -115,19 +118,20 @@ def check_same_numbers(run, evaluations):
 
 
 def test_the_mcap_bag_of_the_demo_graph_analyses_to_the_live_recorders_numbers(mcap_run):
-    summary = check_same_numbers(mcap_run, [(0, False), (200, False), (200, True), (400, True)])
+    summary = check_same_numbers(mcap_run, EVALUATIONS)
     live = {(int(r['step']), r['tool'], r['model']): r for r in mcap_run['live']}
     for model in ('AS', 'DSM', 'RL'):
         cells = summary['models'][model]
-        assert cells['error_before_tool_m']['mean'] == float(live[(200, 'False', model)]['mean_m'])
-        assert cells['error_after_tool_m']['mean'] == float(live[(200, 'True', model)]['mean_m'])
-        assert cells['error_final_m']['mean'] == float(live[(400, 'True', model)]['mean_m'])
+        mean = {key: float(live[key + (model,)]['mean_m'])
+                for key in ((TOOL, 'False'), (TOOL, 'True'), (END, 'True'))}
+        assert cells['error_before_tool_m']['mean'] == mean[(TOOL, 'False')]
+        assert cells['error_after_tool_m']['mean'] == mean[(TOOL, 'True')]
+        assert cells['error_final_m']['mean'] == mean[(END, 'True')]
     assert summary['storage'] == 'mcap'
 
 
 def test_the_sqlite3_bag_of_the_demo_graph_analyses_to_the_live_recorders_numbers(sqlite_run):
-    summary = check_same_numbers(sqlite_run, [(0, False), (200, False), (200, True),
-                                              (400, True)])
+    summary = check_same_numbers(sqlite_run, EVALUATIONS)
     assert summary['storage'] == 'sqlite3'
     assert os.path.exists(sqlite_run['bag'] / 'bag.db3')
 
@@ -274,7 +278,7 @@ def test_the_learned_clouds_are_in_the_bag_at_each_evaluation(mcap_run):
                 # Nothing is learned before babbling; afterwards every layer has some.
                 assert (int(words['shown']) > 0) == (int(words['step']) > 0), words
     assert {(s, t) for s, t, _ in seen['/as/learned_markers']} == \
-        {(0, '0'), (200, '0'), (200, '1'), (400, '1')}
+        {(0, '0'), (TOOL, '0'), (TOOL, '1'), (END, '1')}
     assert {ns for _, _, ns in seen['/as/learned_markers']} == {'learned/categories'}
     # DSM: one cloud per joint's layer.
     assert len({ns for _, _, ns in seen['/dsm/learned_markers']}) == 4
@@ -338,8 +342,8 @@ def test_analyze_draws_a_picture_per_evaluation_and_the_coverage_from_the_marker
     summary = analysed(mcap_run)
     out = mcap_run['tmp'] / 'analysis'
     pngs = sorted(os.path.basename(f) for f in summary['files'] if f.endswith('.png'))
-    expected = ['coverage.png', 'view_step0.png', 'view_step200.png', 'view_step200_tool.png',
-                'view_step400_tool.png']
+    expected = ['coverage.png', 'view_step0.png', f'view_step{TOOL}.png',
+                f'view_step{TOOL}_tool.png', f'view_step{END}_tool.png']
     assert set(expected) <= set(pngs)
     for name in expected:
         with open(out / name, 'rb') as stream:
@@ -351,11 +355,11 @@ def test_analyze_draws_a_picture_per_evaluation_and_the_coverage_from_the_marker
         arms = read_views(opened, STORE)
     assert sorted(arms) == sorted(ARMS)
     for arm in arms.values():
-        assert list(arm.stops) == [(0, False), (200, False), (200, True), (400, True)]
-        stops = arm.stops[(200, False)]
+        assert list(arm.stops) == EVALUATIONS
+        stops = arm.stops[(TOOL, False)]
         assert [s.index for s in stops] == list(range(8))
         assert _pick(stops, -1).index == 7 and _pick(stops, 0).index == 0
         assert _pick(stops, 8) is None
-        assert len(arm.paths[(200, False)]['target_path']) > 100
-    assert [layer for layer, _, _ in arms['/as'].learned[(200, False)]] == ['categories']
-    assert len(arms['/dsm'].learned[(200, False)]) == 4 and not arms['/rl'].learned
+        assert len(arm.paths[(TOOL, False)]['target_path']) > 100
+    assert [layer for layer, _, _ in arms['/as'].learned[(TOOL, False)]] == ['categories']
+    assert len(arms['/dsm'].learned[(TOOL, False)]) == 4 and not arms['/rl'].learned

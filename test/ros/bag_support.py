@@ -39,14 +39,14 @@ DOMAIN_OFFSET = 50
 TEST_DOMAIN_ID = dds_config.private_domain_id(DOMAIN_OFFSET)
 STORE = get_typestore(Stores.ROS2_JAZZY)
 
-#: The demo graph shortened further: 400 babbling steps, an evaluation every 200 of
-#: 200 iterations and 8 stops; the tool at ``{tool}`` (beyond 400: never).
+#: The demo graph shortened further: ``{steps}`` babbling steps, an evaluation every
+#: ``{tool}`` steps of 200 iterations and 8 stops, the tool at ``{tool}``.
 SHORT_YAML = """
 /reaching_task:
   ros__parameters:
-    steps: 400
+    steps: {steps}
     eval:
-      every: 200
+      every: {tool}
       iterations: 200
       stops: 8
     tool:
