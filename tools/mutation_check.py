@@ -290,6 +290,9 @@ MUTATIONS = [
     Mutation('M8', _REC, 'while self._ended and id(self._ended[0]) not in pending:',
              'while self._ended:', 'rows out before their stops are settled'),
     Mutation('M9', _REC, "ev['bridged'][arm] += bridged", 'pass', 'bridged stops not counted'),
+    Mutation('M10', _REC, "self._newest > ev['last_stop_ns'] + self.tolerance_ns",
+             'self._newest > stamp + self.tolerance_ns',
+             "a late arm's stop given up before its evaluation's last"),
     # -- bag recorder ----------------------------------------------------------------------
     Mutation('B1', _BAG, 'batch.sort(key=lambda item: item[:2])', 'pass',
              "a wake-up's messages not in stamp order"),

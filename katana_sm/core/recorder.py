@@ -35,7 +35,11 @@ the arm's (or the tracker's), which never coincide: both are the ROS time the
 nodes stamp with (simulated time under ``use_sim_time``). As each arm's samples
 arrive in stamp order, a stop is settled for an arm as soon as one of its samples
 at or after the stop's stamp has arrived, or, for an arm that has gone quiet, once
-any arm's samples are :data:`SETTLE_S` past it. An evaluation's rows come out when
+the evaluation has ended and any arm's samples are :data:`SETTLE_S` past its last
+stop: an arm whose stream the recorder matched late (its transient-local history
+comes in a burst, lock-step's simulated time running far ahead meanwhile) still
+has its first stops measured, and the rows come no later for an arm that is dead,
+since they wait for the last stop anyway. An evaluation's rows come out when
 it has ended and all its stops are settled (so a hand sample that arrives after the
 end event, from a loaded arm, still counts), and at the latest when the next
 evaluation starts or :meth:`StopRecorder.flush` is called. The live recorder and
@@ -53,7 +57,8 @@ DEFAULT_TOLERANCE_S = 0.05
 #: Default widest gap (s) in an arm's hand stream across which a stop is measured by
 #: interpolation: 25 periods of a 50 Hz arm, 15 frames of a 30 Hz camera.
 DEFAULT_MAX_GAP_S = 0.5
-#: An arm whose samples stay this far (s of stamps) behind the others' is given up on.
+#: An arm whose samples stay this far (s of stamps) behind the others' past an ended
+#: evaluation's last stop is given up on for that evaluation.
 SETTLE_S = 1.0
 
 
@@ -124,6 +129,7 @@ class StopRecorder:
         rows = self.flush()
         self._eval = {'step': int(step), 'tool': bool(tool), 'label': label,
                       'errors': {a: {} for a in self.arms}, 'stops': 0,
+                      'last_stop_ns': None, 'ended': False,
                       'bridged': dict.fromkeys(self.arms, 0),
                       'gaps': {a: [] for a in self.arms}}
         return rows
@@ -134,6 +140,8 @@ class StopRecorder:
             return
         index = self._eval['stops']
         self._eval['stops'] += 1
+        last = self._eval['last_stop_ns']
+        self._eval['last_stop_ns'] = int(stamp_ns) if last is None else max(last, int(stamp_ns))
         self._waiting.append({'index': index, 'stamp': int(stamp_ns), 'done': set(),
                               'target': np.asarray(target, dtype=float), 'eval': self._eval})
         self._resolve()
@@ -170,11 +178,11 @@ class StopRecorder:
         """Measure ``stop`` on ``arm`` if its sample is settled (or ``final``); return if done."""
         stamp = stop['stamp']
         before, after = self._neighbours(arm, stamp)
-        given_up = self._newest is not None and \
-            self._newest > stamp + self.tolerance_ns + int(SETTLE_S * 1e9)
+        ev = stop['eval']
+        given_up = ev['ended'] and self._newest is not None and \
+            self._newest > ev['last_stop_ns'] + self.tolerance_ns + int(SETTLE_S * 1e9)
         if not (after is not None or final or given_up):
             return False
-        ev = stop['eval']
         hand, bridged = self._hand_at(arm, stamp, before, after)
         if hand is None:
             ev['gaps'][arm].append((stop['index'],
@@ -211,6 +219,7 @@ class StopRecorder:
         ev, self._eval = self._eval, None
         if ev is None:
             return []
+        ev['ended'] = True
         # No model learns while reaching, so the count reported last is the count of
         # the whole evaluation; at its start a controller's report may still be on
         # its way (it comes from another publisher than the task's start event).

@@ -214,6 +214,31 @@ def test_an_arm_that_went_quiet_is_given_up_once_the_others_are_well_past_the_st
     assert rows['a']['errors_m'] == [1.0] and rows['dead']['missing'] == 1
 
 
+def test_an_arm_matched_late_has_its_first_stops_measured_when_its_history_comes():
+    # Lock-step on a loaded machine: the recorder matched one arm's hand stream late, so
+    # the others' simulated time ran seconds past the first stops before that arm's
+    # transient-local history came, in one burst. Its stops are still measured (a run
+    # of the paper's graph lost 5 of AS's 8 stops at step 0 when a stop was given up as
+    # soon as the others were 1 s past it).
+    rec = StopRecorder(['a', 'late'], tolerance_s=0.0)
+    rec.start(0, False)
+    stops = [i * 300_000_000 for i in range(8)]  # 0.3 s apart, 2.1 s in all
+    t = 0
+    for stamp in stops:
+        while t <= stamp:
+            rec.hand('a', t, [1.0, 0.0, 0.0])
+            t += 10_000_000
+        rec.stop(stamp, [0.0, 0.0, 0.0])
+    assert rec.end() == []
+    assert rec.hand('a', stops[-1] + 500_000_000, [1.0, 0.0, 0.0]) == []
+    rows = []
+    for u in range(0, stops[-1] + 10_000_000, 10_000_000):  # the history, in order
+        rows += rec.hand('late', u, [2.0, 0.0, 0.0])
+    rows = {r['model']: r for r in rows}
+    assert rows['late']['missing'] == 0 and rows['late']['errors_m'] == [2.0] * 8
+    assert rows['a']['errors_m'] == [1.0] * 8
+
+
 def test_the_next_evaluation_closes_the_one_still_waiting():
     rec = StopRecorder(['a'], tolerance_s=0.01)
     rec.start(0, False)
