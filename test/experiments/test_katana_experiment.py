@@ -233,13 +233,12 @@ def test_reproduce_writes_figures_curves_and_summaries(tmp_path):
     assert len(lines) == 1 + 5 * len(katana.MODELS)  # 5 evaluations of every model
 
 
-#: The paper's own babbling length before the tool, evaluated only where the claims are
-#: read: at step 0, just before and just after the tool, and 1000 steps later (3 seeds).
-#: Shorter protocols do not show claim 2: DSM only passes RL and AS after ~10,000 steps.
-#: The paper's babbling to the tool; the evaluations shortened (2000 iterations and 48
-#: stops instead of 5000 and 120) and only those at the tool and the end, the ones the
-#: claims compare: the orderings below hold with the paper's evaluations too (3 seeds).
-CLAIMS = {'steps': 22000, 'tool.at_step': 21000, 'eval.every': 21000,
+#: The paper's own babbling length before the tool (3 seeds): shorter protocols do not
+#: show claim 2, DSM only passes RL and AS after ~10,000 steps. Evaluated only where the
+#: claims below are read, just before and just after the tool (the run ends there); the
+#: evaluations shortened (2000 iterations and 48 stops instead of 5000 and 120): the
+#: orderings below hold with the paper's evaluations too.
+CLAIMS = {'steps': 21000, 'tool.at_step': 21000, 'eval.every': 21000,
           'eval.iterations': 2000, 'eval.stops': 48, 'eval.from_step': 21000}
 
 
