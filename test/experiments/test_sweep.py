@@ -267,8 +267,18 @@ def test_a_rerun_runs_only_what_is_missing_and_gives_the_same_front(tmp_path):
     assert again['runs_here'] == 2
 
 
+@pytest.fixture(scope='module')
+def uninterrupted_front(tmp_path_factory):
+    """The front of the 8 seeds the killed sweeps run, from a sweep left alone (once)."""
+    clean = str(tmp_path_factory.mktemp('clean'))
+    sweep.run_sweep(tiny_sweep(grid=(), seeds=8), clean, workers=2, progress=False, figures=False)
+    with open(os.path.join(clean, 'front.csv'), 'rb') as stream:
+        return stream.read()
+
+
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGKILL])
-def test_a_sweep_killed_midway_is_finished_by_the_same_command(tmp_path, signum):
+def test_a_sweep_killed_midway_is_finished_by_the_same_command(tmp_path, signum,
+                                                               uninterrupted_front):
     out = str(tmp_path / 'out')
     command = [sys.executable, '-m', 'katana_sm.cli', 'sweep', 'katana', '--seeds', '8',
                '--out', out, '--workers', '1', '--no-figures']
@@ -296,11 +306,8 @@ def test_a_sweep_killed_midway_is_finished_by_the_same_command(tmp_path, signum)
                               timeout=300)
     assert finished.returncode == 0, finished.stderr
     assert f'{8 - done} run(s) here' in finished.stdout and len(run_files(out)) == 8
-    clean = str(tmp_path / 'clean')
-    sweep.run_sweep(tiny_sweep(grid=(), seeds=8), clean, workers=2, progress=False, figures=False)
-    with open(os.path.join(out, 'front.csv'), 'rb') as a, \
-            open(os.path.join(clean, 'front.csv'), 'rb') as b:
-        assert a.read() == b.read()
+    with open(os.path.join(out, 'front.csv'), 'rb') as stream:
+        assert stream.read() == uninterrupted_front
 
 
 def test_a_failed_run_stops_the_sweep_and_keeps_the_finished_runs(tmp_path, monkeypatch):
