@@ -174,7 +174,10 @@ def test_the_ablation_runs_every_variant_on_both_tasks_and_writes_its_tables(tmp
 
 
 def test_the_ablation_measures_one_task_when_asked_and_refuses_another(tmp_path):
-    rows = ablation.run(str(tmp_path), seeds=1, protocol=TINY_BOTH, workers=1,
+    # Which task is measured, not what: every variant on a yet smaller protocol.
+    smaller = dict(TINY_BOTH, **{'steps': 60, 'eval.every': 60, 'babble.goal_every': 30,
+                                 'eval.static_targets': 2, 'eval.static_steps': 20})
+    rows = ablation.run(str(tmp_path), seeds=1, protocol=smaller, workers=1,
                         progress=False, task='static')
     assert 'continuous' not in rows[0] and 'static' in rows[0]
     with pytest.raises(ConfigError) as err:

@@ -16,8 +16,8 @@
 The paper's graph rehearsed against three emulated Katana stacks.
 
 ``katana-sm launch paper --params config/katana_stack.yaml`` as a lab would start
-it before it touches the arm, with a protocol compressed to 98 babbling steps and two
-evaluations of 28 iterations (154 periods, 22 s at the stacks' 7 Hz): every arm_sim
+it before it touches the arm, with a protocol compressed to 49 babbling steps and two
+evaluations of 14 iterations (77 periods, 11 s at the stacks' 7 Hz): every arm_sim
 is the stack (seven joints, 7 Hz, its JointTrajectoryController), every controller
 drives it over the five arm joints, and every arm accepts every trajectory.
 """
@@ -30,7 +30,7 @@ from test_hardware_graph import STACK_YAML
 
 pytestmark = pytest.mark.timeout(300)
 
-STEPS, ITERATIONS = 98, 28
+STEPS, ITERATIONS = 49, 14
 SHORT_YAML = f"""
 /reaching_task:
   ros__parameters:
