@@ -73,11 +73,18 @@ class MetricsFeed:
         return rows
 
     def metrics(self, arm, msg):
-        """Take a controller's ``metrics`` (``diagnostic_msgs/DiagnosticArray``)."""
+        """
+        Take a controller's ``metrics`` (``diagnostic_msgs/DiagnosticArray``).
+
+        Its neuron count counts for an evaluation only when reported while reaching (no
+        model learns then; a report without a ``phase`` counts too): a report from the
+        babbling that follows may overtake the task's end event, from another publisher.
+        """
         for name, values in read_diagnostics(msg).items():
             if 'neurons' in values:
                 self.models[arm] = name
-                self.recorder.neurons(arm, int(values['neurons']))
+                if values.get('phase', 'reach') == 'reach':
+                    self.recorder.neurons(arm, int(values['neurons']))
 
     def event(self, msg):
         """

@@ -65,6 +65,26 @@ def test_the_error_at_every_stop_is_the_hand_to_target_distance(tmp_path, run, s
     assert summary['warnings'] == []
 
 
+def test_a_babbling_report_that_overtakes_the_end_event_does_not_count(tmp_path, run):
+    # Babbling starts when an evaluation ends, and a controller's next report (another
+    # publisher than the task's) may reach the recorder before the end event does. The
+    # evaluation's count is what the controllers reported while reaching, when no model
+    # learns: a report from a babbling phase is not it.
+    from bag_support import ARMS, MODELS
+    messages, expected = list(run[0]), run[1]
+    ends = event_indices(messages, 'end')
+    assert len(ends) == 4
+    for i in reversed(ends):
+        t = messages[i][1] - 1
+        for arm, model in zip(ARMS, MODELS):
+            messages.insert(i, (arm + '/metrics', t, diagnostics(t, model, {
+                'neurons': 999, 'phase': 'babble'})))
+    summary = analyze(write_bag(tmp_path / 'bag', messages), tmp_path / 'out', figures=False)
+    rows = by_key(summary['rows'])
+    assert {k: r['neurons'] for k, r in rows.items()} == {
+        (e['step'], e['tool'], e['model']): e['neurons'] for e in expected}
+
+
 REAL_TIME_OFFSETS_NS = (3_000_000, -4_000_000, 2_000_000)
 
 
