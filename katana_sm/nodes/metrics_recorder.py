@@ -17,9 +17,10 @@
 
 It listens to ``/experiment/events`` (evaluation start, stop ends, evaluation
 end), to each arm's ``hand_position`` and to each controller's ``metrics``
-(its neuron count), pairs every stop's target with every arm's hand sample
-nearest the stop's stamp, within ``stop_tolerance_s`` (the same stamp in
-lock-step; in real time the stop and the hand carry different nodes' clocks), or
+(its neuron count, as reported while reaching), pairs every stop's target with
+every arm's hand sample nearest the stop's stamp, within ``stop_tolerance_s``
+(the same stamp in lock-step; in real time the stop and the hand carry different
+nodes' clocks), or
 interpolated across a gap of at most ``stop_max_gap_s`` in the arm's stream (a
 loaded machine holds an arm's process back for a few periods now and then),
 with :class:`katana_sm.metrics_feed.MetricsFeed`, shared with the bag analysis,
