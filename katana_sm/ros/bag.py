@@ -368,6 +368,10 @@ class BagRecorder:
         for name, types in self._node.get_topic_names_and_types():
             if name in self.topics or not self._selected(name):
                 continue
+            if not self._node.get_publishers_info_by_topic(name):
+                # Seen through its subscribers only: a reader made now would be volatile,
+                # and a transient-local publisher's history (an arm's hands) lost.
+                continue
             if len(types) != 1:
                 self._warn(f'not recording {name}: its publishers disagree on its type '
                            f'({", ".join(types)})', once=(name, tuple(types)))

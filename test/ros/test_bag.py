@@ -313,6 +313,40 @@ def test_a_topic_is_stored_under_the_type_hash_its_publisher_announces_with_a_wa
                                  "the publisher's"]
 
 
+def test_a_topic_seen_only_through_its_subscribers_is_recorded_once_a_publisher_shows(
+        tmp_path):
+    # Subscribed to before any publisher was known, the reader was volatile, and a
+    # transient-local publisher's history was lost: a demo graph's second bag lacked
+    # the first 85 of COMBINED's hand samples, which the live recorder had.
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+
+    class Info:
+        qos_profile = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        topic_type_hash = 'INVALID'
+
+    class Node:
+        publishers, made = [], []
+
+        def get_topic_names_and_types(self):
+            return [('/a', ['std_msgs/msg/String'])]
+
+        def get_publishers_info_by_topic(self, name):
+            return list(self.publishers)
+
+        def create_subscription(self, msg_type, name, callback, qos, raw, **kwargs):
+            self.made.append((name, qos))
+            return object()
+
+    recorder = bag.BagRecorder(tmp_path / 'bag', log=io.StringIO())
+    recorder._node = Node()
+    recorder._discover()
+    assert recorder.topics == {} and Node.made == []
+    Node.publishers = [Info()]
+    recorder._discover()
+    (name, qos), = Node.made
+    assert name == '/a' and qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+
+
 def test_a_progress_line_is_printed_once_what_it_counts_is_flushed(tmp_path, monkeypatch):
     events = []
     recorder = bag.BagRecorder(tmp_path / 'bag', log=io.StringIO(), progress_s=0.01,
