@@ -177,8 +177,14 @@ def test_a_new_trajectory_replaces_the_old_from_where_the_arm_is(stack, probe):
     assert probe.spin_until(lambda: np.allclose(stack.positions()[-1][:5], near, rtol=0,
                                                 atol=1e-12), 6.0), stack.positions()[-1]
     path = stack.positions(start)[:, :5]
-    # The pan goes back from where it was, never on towards the first goal.
-    assert np.max(path[:, 0]) <= turned_at[0] + 0.8 * 2 * PERIOD_S / 4.0 + 1e-12
+    # The pan goes back from where it was, never on towards the first goal: it turns
+    # within a second (the new trajectory lands a period or two after it was sent, a
+    # few more on a loaded machine: once 2.02 periods' worth of the first trajectory's
+    # mean speed past the last state the test had seen), then only falls.
+    peak = int(np.argmax(path[:, 0]))
+    assert peak <= round(1.0 / PERIOD_S), path[:, 0]
+    assert path[peak, 0] <= turned_at[0] + 0.8 * 7 * PERIOD_S / 4.0, path[:, 0]
+    assert np.all(np.diff(path[peak:, 0]) <= 1e-12), path[:, 0]
     probe.spin_for(4.0)
     np.testing.assert_allclose(stack.positions()[-1][:5], near, rtol=0, atol=1e-12)
 
