@@ -47,7 +47,7 @@ import dataclasses
 import os
 import typing
 
-from katana_sm.core.config import ConfigError
+from katana_sm.core.config import check_range, ConfigError
 from katana_sm.core.katana import JOINT_NAMES
 from katana_sm.core.katana_stack import ARM_CONTROLLER_JOINTS
 from katana_sm.core.strategies import by_group, STRATEGIES
@@ -207,14 +207,13 @@ def realtime_hz(values):
         rate = float(text) if text else REALTIME_HZ
     except ValueError:
         raise ConfigError(RATE.name, f'expected a rate in Hz, got {text!r}') from None
-    if not 0.0 < rate <= 10_000.0:
-        raise ConfigError(RATE.name, f'must be in (0, 10000] Hz, got {rate:g}')
+    check_range(RATE.name, rate, 0.0, 10_000.0, low_open=True)  # as the nodes check it
     return rate
 
 
 def _in_real_time(spec, rate_hz):
     # The parameters that put one node of a lock-step graph on a timer at rate_hz.
-    if spec.module.startswith('katana_sm.nodes.controller:'):
+    if spec.module in {controller_module(s) for s in STRATEGIES}:
         timing = (('mode', 'realtime'), ('controller.rate_hz', rate_hz))
     elif spec.module in ('katana_sm.nodes.arm_sim', 'katana_sm.nodes.babbling',
                          'katana_sm.nodes.reaching_task'):

@@ -368,7 +368,8 @@ class BagRecorder:
         for name, types in self._node.get_topic_names_and_types():
             if name in self.topics or not self._selected(name):
                 continue
-            if not self._node.get_publishers_info_by_topic(name):
+            publishers = self._node.get_publishers_info_by_topic(name)
+            if not publishers:
                 # Seen through its subscribers only: a reader made now would be volatile,
                 # and a transient-local publisher's history (an arm's hands) lost.
                 continue
@@ -383,13 +384,12 @@ class BagRecorder:
                            'here (rclpy has no generic subscription; install the package '
                            'that defines it)', once=(name, types[0]))
                 continue
-            self.topics[name] = self._subscribe(name, types[0], msg_class)
+            self.topics[name] = self._subscribe(name, types[0], msg_class, publishers)
 
-    def _subscribe(self, name, ros_type, msg_class):
+    def _subscribe(self, name, ros_type, msg_class, publishers):
         from rclpy.event_handler import SubscriptionEventCallbacks
 
-        qos = recording_qos([info.qos_profile
-                             for info in self._node.get_publishers_info_by_topic(name)])
+        qos = recording_qos([info.qos_profile for info in publishers])
         topic = _Topic(name, ros_type)
 
         def keep(data, info):
