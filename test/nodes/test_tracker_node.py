@@ -220,9 +220,10 @@ def test_malformed_images_are_dropped_with_a_warning_and_the_node_goes_on(world,
         tracker['colour'].publish(msg)
     tracker['colour'].publish(depth_as_colour)
     tracker['depth'].publish(image_msg(probe, frame['rgb'], 'rgb8', ns + 1))
+    # The colour and depth warnings come from two subscriptions, in either order: wait
+    # for the one asked about, not for the first of them.
     assert tracker['node'].wait_log(r'dropped a (colour|depth) image', 10.0)
-    log = tracker['node'].log()
-    assert 'image data has 1000 bytes' in log
+    assert tracker['node'].wait_log(r'image data has 1000 bytes', 10.0), tracker['node'].log()
     probe.spin_for(0.3)
     assert not stamped(tracker['hand'], ns)
     # A good frame afterwards is tracked as usual.
