@@ -42,6 +42,9 @@ RATE_HZ = 50.0
 PERIOD_S = 1.0 / RATE_HZ
 #: The controller's default input timeout: ten periods.
 TIMEOUT_S = 10 * PERIOD_S
+#: How long a stale-input test waits for the stop: room for a loaded machine. The
+#: rule's timing (timeout plus one period) is proven on a fake clock.
+STOP_WAIT_S = 5.0
 HIGH, LOW = np.array(JOINT_HIGH), np.array(JOINT_LOW)
 NEAR_HIGH = (HIGH - 0.04).tolist()
 MID = (0.5 * (HIGH + LOW)).tolist()
@@ -87,6 +90,13 @@ class Rig:
     def babble_for(self, seconds, command=(1.0, 1.0, 1.0, 1.0)):
         self.probe.spin_for(seconds, PERIOD_S, lambda: self.babble.publish(
             float_array(self.probe, command)))
+
+    def babble_until(self, predicate, timeout_s, command=(1.0, 1.0, 1.0, 1.0)):
+        """Babble, one command a period, until ``predicate()`` holds; return it."""
+        end = time.monotonic() + timeout_s
+        while not predicate() and time.monotonic() < end:
+            self.babble_for(PERIOD_S, command)
+        return predicate()
 
     def sent(self, since=0):
         """Return ``[(receive time, values)]`` of the commands seen (goals for positions)."""
@@ -144,6 +154,11 @@ def test_pushed_into_its_limits_the_arm_gets_there_and_no_further(
     assert rig.ctrl.alive() and rig.arm.alive()
 
 
+def last_moving(rig):
+    """Return the receive time of the last non-zero velocity command."""
+    return [t for t, v in rig.sent() if np.any(v != 0.0)][-1]
+
+
 def stop_after(rig, since_s):
     """Return the receive time of the first all-zero velocity command after ``since_s``."""
     return next((t for t, v in rig.sent() if t >= since_s and np.all(v == 0.0)), None)
@@ -198,22 +213,25 @@ def test_a_controller_whose_step_raises_stops_the_arm_and_saves_nothing(
     assert_the_arm_stays_still(rig)
 
 
-def test_when_the_babbling_commands_stop_the_arm_is_stopped_within_the_timeout(
+def test_when_the_babbling_commands_stop_the_arm_is_stopped_after_the_timeout(
         start_node, probe):
     rig = Rig(start_node, probe, initial=MID)
     rig.start_babbling()
     rig.babble_for(1.0)
     assert rig.moving(), rig.ctrl.log()
-    rig.probe.spin_for(1.0)                          # nothing more from the babbling
-    moving = [t for t, v in rig.sent() if np.any(v != 0.0)]
-    stopped = stop_after(rig, moving[-1])
+    # Nothing more from the babbling. A loaded machine may run the controller late: wait
+    # for the stop (the arm keeps sending its states), up to a bound that is behaviour.
+    rig.probe.spin_until(lambda: stop_after(rig, last_moving(rig)) is not None, STOP_WAIT_S)
+    moving = last_moving(rig)
+    stopped = stop_after(rig, moving)
     assert stopped is not None, rig.ctrl.log()
-    latency = stopped - moving[-1]
+    latency = stopped - moving
     print(f'babbling frozen: stop {1000 * latency:.1f} ms after the last command '
           f'(timeout {1000 * TIMEOUT_S:.0f} ms + period {1000 * PERIOD_S:.0f} ms)')
-    # The stop comes after the timeout, not before; the upper bound leaves room for load.
-    assert TIMEOUT_S - 0.05 < latency < TIMEOUT_S + PERIOD_S + 1.0, latency
-    assert 'stale inputs (last joint_states' in rig.ctrl.log()
+    # The stop comes after the timeout, not before.
+    assert TIMEOUT_S - 0.05 < latency, latency
+    # The log line is written just after the stop is sent.
+    assert rig.ctrl.wait_log(r'stale inputs \(last joint_states', 10.0), rig.ctrl.log()
     assert 'babble_commands' in rig.ctrl.log()
     assert_the_arm_stays_still(rig)
     assert rig.ctrl.alive()
@@ -231,14 +249,19 @@ def test_when_the_joint_states_freeze_the_controller_commands_a_stop(start_node,
     frozen = time.time()
     rig.arm.signal(signal.SIGSTOP)                   # its joint_states stop coming
     try:
-        rig.babble_for(1.0)
+        # The babbling goes on. The arm stays frozen until the stop comes (a resumed arm
+        # would make the inputs fresh again), up to a bound that is behaviour: a
+        # loaded machine may run the controller late.
+        rig.babble_until(lambda: stop_after(rig, frozen) is not None, STOP_WAIT_S)
     finally:
         rig.arm.signal(signal.SIGCONT)
     stopped = stop_after(rig, frozen)
     assert stopped is not None, rig.ctrl.log()
     print(f'joint_states frozen: stop {1000 * (stopped - frozen):.1f} ms after the freeze')
-    assert stopped - frozen < TIMEOUT_S + PERIOD_S + 1.0
-    assert 'stopped the arm: no command for' in rig.ctrl.log()
+    # Not before the timeout: the last state may have come up to a period before the
+    # freeze.
+    assert stopped - frozen > TIMEOUT_S - PERIOD_S - 0.01, stopped - frozen
+    assert rig.ctrl.wait_log(r'stopped the arm: no command for', 10.0), rig.ctrl.log()
 
 
 @pytest.mark.parametrize('params, named', [
