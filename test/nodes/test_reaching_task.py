@@ -22,6 +22,7 @@ subscribes to the events and to the arm's metrics, the task announces nothing an
 whom it waits for; then the late node hears the first evaluation from its start.
 """
 
+import re
 import time
 
 from katana_sm.ros import interface
@@ -50,7 +51,7 @@ def test_no_evaluation_starts_before_the_named_node_subscribes(start_node, probe
 
     probe.spin_for(4.0, 0.02, play)
     assert events == [] and phases == [], 'the task started without late_recorder'
-    assert "waiting for ['late_recorder'] (start)" in task.log(), task.log()
+    assert task.wait_log(re.escape("waiting for ['late_recorder'] (start)"), 10.0), task.log()
 
     late = interface.Node('late_recorder')
     heard = []
