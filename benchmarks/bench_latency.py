@@ -47,7 +47,7 @@ from katana_sm.core.babbling import RandomBabbling
 from katana_sm.core.checkpoint import save_checkpoint
 from katana_sm.core.controller import ControllerCore
 from katana_sm.core.dsm import DynamicSensoryMotor
-from katana_sm.core.katana import JOINT_NAMES, KatanaArm
+from katana_sm.core.katana import arm_record, DEFAULT_VARIANT, JOINT_NAMES, KatanaArm
 from katana_sm.experiments.katana import KatanaExperimentConfig
 from katana_sm.ros import dds_config, interface
 from katana_sm.ros.launcher import NodeSpec
@@ -97,6 +97,16 @@ def build_model(neurons_per_layer=NEURONS_PER_LAYER, seed=0):
         state[f'layer{i}/laws'] = jacobians[:, :, i] * arm.space.step / arm.space.sensor_scale
         state[f'layer{i}/counts'] = np.ones(neurons_per_layer)
     return DynamicSensoryMotor.from_state_dict(state), walk
+
+
+def write_checkpoint(path, model):
+    """
+    Save ``model`` as the controller's checkpoint: recording the arm it is for.
+
+    The controller refuses a checkpoint of another arm, or of none (the Katana's
+    default variant and joint convention, as the controller is started here).
+    """
+    save_checkpoint(path, model, arm=arm_record(DEFAULT_VARIANT))
 
 
 def model_cycle_ms(model, postures):
@@ -166,6 +176,10 @@ def raw_echo_main(priority=0):
 # -- this process's side -------------------------------------------------------------
 
 
+class PeerFailed(RuntimeError):
+    """A node process this side measures never matched (its log says why)."""
+
+
 class Side:
     """This process on rclpy: publishers, one answer topic, our executor."""
 
@@ -191,8 +205,11 @@ class Side:
         end = time.monotonic() + timeout_s
         while publisher.get_subscription_count() < 1 or (
                 answers and self.answers.get_publisher_count() < 1):
-            if time.monotonic() > end or process.poll() is not None:
-                raise RuntimeError('the peer process never matched')
+            if process.poll() is not None:
+                raise PeerFailed(f'the peer process exited with {process.returncode} '
+                                 'before it matched')
+            if time.monotonic() > end:
+                raise PeerFailed(f'the peer process did not match within {timeout_s:g} s')
             self.executor.spin_once(timeout_sec=0.02)
 
     def paced_ms(self, send, seconds, prepare=None, warmup=50, timeout_s=0.2):
@@ -405,7 +422,7 @@ def run(quick=False):
         model, walk = build_model()
         build_s = time.perf_counter() - started
         checkpoint = os.path.join(tmp, 'dsm.npz')
-        save_checkpoint(checkpoint, model)
+        write_checkpoint(checkpoint, model)
         count = 200 if quick else 1000
         rng = np.random.default_rng(1)
         arm = KatanaArm()
@@ -415,13 +432,19 @@ def run(quick=False):
         off_walk = arm.clamp(arm.mid_posture() + rng.uniform(-0.5, 0.5, (count, 4)))
         compute, compute_cpu = model_cycle_ms(model, on_walk)
         off, _ = model_cycle_ms(model, off_walk)
-        with open(os.path.join(tmp, 'children.log'), 'wb') as log:
-            raw, raw_lost = measure_raw(env, seconds, log)
-            echo = NodeSpec('benchmarks.bench_latency', namespace=NAMESPACE)
-            node, node_lost = measure_node(echo, env, seconds, log)
-            ctrl, ctrl_lost = measure_node(_controller(checkpoint), env, seconds, log,
-                                           reach=True)
-            loaded = [] if quick else measure_loaded(checkpoint, env, seconds, log)
+        children = os.path.join(tmp, 'children.log')
+        try:
+            with open(children, 'wb') as log:
+                raw, raw_lost = measure_raw(env, seconds, log)
+                echo = NodeSpec('benchmarks.bench_latency', namespace=NAMESPACE)
+                node, node_lost = measure_node(echo, env, seconds, log)
+                ctrl, ctrl_lost = measure_node(_controller(checkpoint), env, seconds, log,
+                                               reach=True)
+                loaded = [] if quick else measure_loaded(checkpoint, env, seconds, log)
+        except PeerFailed as err:
+            with open(children, errors='replace') as stream:
+                tail = stream.read()[-4000:]
+            raise PeerFailed(f'{err}; the node processes wrote:\n{tail}') from None
         if not len(ctrl):
             with open(os.path.join(tmp, 'children.log')) as stream:
                 raise RuntimeError('the controller never answered:\n' + stream.read())

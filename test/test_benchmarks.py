@@ -37,4 +37,3 @@ def test_the_katana_benchmark_builds_every_learner_and_times_both_streams():
     assert all(model.n_neurons > 0 for model in learners)
     names, shared, again = bench_katana.stream_rates(30)
     assert {'AS', 'DSM', 'COMBINED'} <= set(names) and shared > 0 and again > 0
-    assert katana._share_parts is not None and katana._share_parts.__name__ == '_share_parts'

@@ -153,6 +153,24 @@ def test_a_400_controller_restores_its_own_checkpoint(start_node, probe, tmp_pat
     assert ctrl.alive()
 
 
+def test_the_latency_benchmarks_controller_starts_from_the_checkpoint_it_writes(
+        start_node, probe, tmp_path):
+    # `make bench` failed when checkpoints began to record their arm: the benchmark
+    # saved one that recorded none, and its controller refused it at start.
+    from benchmarks import bench_latency
+    checkpoint = str(tmp_path / 'dsm.npz')
+    model, _ = bench_latency.build_model(neurons_per_layer=50)
+    bench_latency.write_checkpoint(checkpoint, model)
+    spec = bench_latency._controller(checkpoint)
+    metrics = probe.listen('diagnostic_msgs/msg/DiagnosticArray', spec.namespace + '/metrics')
+    ctrl = start_node(spec.module, namespace=spec.namespace,
+                      parameters=dict(spec.parameters, metrics_period_s=0.2))
+    assert probe.spin_until(lambda: metrics, 30.0), ctrl.log()
+    assert f'DSM restored from {checkpoint}' in ctrl.log(), ctrl.log()
+    assert dsm_metrics(metrics)[-1]['neurons'] == str(4 * 50)
+    assert ctrl.alive()
+
+
 def test_a_checkpoint_whose_model_configuration_differs_is_refused_naming_every_key(
         start_node, tmp_path):
     checkpoint = tmp_path / 'dsm.npz'
