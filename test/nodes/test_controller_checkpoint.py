@@ -69,13 +69,17 @@ def test_a_dsm_controller_restarted_from_its_checkpoint_has_its_neurons_back(
     assert load_checkpoint(checkpoint, expected_model='DSM',
                            arm=arm_record(300)).n_neurons == neurons
 
+    # Take what the stopped controller sent last, so that a report counted below is the
+    # new one's (a fresh-clone run counted the old one's, and read the new log too soon).
+    probe.spin_for(0.5)
     since = len(metrics)
     again = start_node('katana_sm.nodes.controller:dsm_controller', namespace='/arm',
                        parameters=controller)
+    assert again.wait_log(
+        rf'DSM restored from {re.escape(str(checkpoint))} \({neurons} neurons\)', 30.0), \
+        again.log()
     assert probe.spin_until(lambda: len(metrics) > since, 30.0), again.log()
     assert int(dsm_metrics(metrics)[-1]['neurons']) == neurons
-    assert re.search(rf'DSM restored from {re.escape(str(checkpoint))} \({neurons} neurons\)',
-                     again.log()), again.log()
 
 
 @pytest.mark.parametrize('content, reason', [
