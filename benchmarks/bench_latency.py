@@ -446,7 +446,7 @@ def run(quick=False):
                 tail = stream.read()[-4000:]
             raise PeerFailed(f'{err}; the node processes wrote:\n{tail}') from None
         if not len(ctrl):
-            with open(os.path.join(tmp, 'children.log')) as stream:
+            with open(children) as stream:
                 raise RuntimeError('the controller never answered:\n' + stream.read())
     neurons = f'DSM {model.n_neurons // 1000}k neurons ({NEURONS_PER_LAYER} per layer)'
     rows = _stats(f'joint_states -> command, {neurons}, 100 Hz', ctrl, ctrl_lost, raw,
