@@ -169,8 +169,8 @@ def test_the_latency_benchmarks_controller_starts_from_the_checkpoint_it_writes(
     metrics = probe.listen('diagnostic_msgs/msg/DiagnosticArray', spec.namespace + '/metrics')
     ctrl = start_node(spec.module, namespace=spec.namespace,
                       parameters=dict(spec.parameters, metrics_period_s=0.2))
+    assert ctrl.wait_log(re.escape(f'DSM restored from {checkpoint}'), 30.0), ctrl.log()
     assert probe.spin_until(lambda: metrics, 30.0), ctrl.log()
-    assert f'DSM restored from {checkpoint}' in ctrl.log(), ctrl.log()
     assert dsm_metrics(metrics)[-1]['neurons'] == str(4 * 50)
     assert ctrl.alive()
 
